@@ -1,0 +1,28 @@
+"""ancf: planar ANCF beam structures with slope discontinuities at rigid joints."""
+
+from ancf.errors import ModelError, SolverError
+from ancf.model import Material, Section, Structure
+from ancf.post import JointSide, SectionValues, along_member, joint_sides, member_values
+from ancf.solvers.modal import Modes, linear_modes
+from ancf.solvers.static import StaticSolution, solve_static
+from ancf.system import System
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "JointSide",
+    "Material",
+    "ModelError",
+    "Modes",
+    "Section",
+    "SectionValues",
+    "SolverError",
+    "StaticSolution",
+    "Structure",
+    "System",
+    "along_member",
+    "joint_sides",
+    "linear_modes",
+    "member_values",
+    "solve_static",
+]

@@ -1,0 +1,227 @@
+"""Planar ANCF gradient-deficient beam ("cable") element: metadata and pure compiled kernels.
+
+Coordinates of one element, in this order (PHYSICS.md section 1):
+``e = [r_A, r'_A, r_B, r'_B]``, each a 2-vector, 8 in all. ``r(s) = sum_n S_n(s) e_n``
+with the cubic Hermite functions ``S_n``. Strain energy
+``U = 1/2 int (EA eps^2 + EI kappa^2) ds`` with Green-Lagrange ``eps = (r'.r' - 1)/2`` and
+the rotation-rate curvature ``kappa = (r' x r'') / |r'|^2``, which makes bending independent of
+stretch so that the axial force is ``EA eps``.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from ancf.quadrature import Rule, gauss, lobatto3
+
+COORDINATES_PER_NODE = 4
+COORDINATES_PER_ELEMENT = 8
+
+
+@dataclass(frozen=True)
+class Integration:
+    """Quadrature of the axial and the bending term of the strain energy."""
+
+    name: str
+    axial: Rule
+    bending: Rule
+
+
+def integration(name: str) -> Integration:
+    """The named integration variant.
+
+    ``"lobatto"`` (the default): 3-point Lobatto for the axial term, 2-point Gauss for bending.
+    Sampling the axial strain at the nodes avoids the membrane locking that pollutes the nodal
+    strain of the cubic element (PHYSICS.md section 1), and both rules are still exact for the
+    linearized element, so it has no spurious zero-energy modes.
+    ``"gauss"``: 5-point Gauss for the axial term (exact for the nonlinear axial energy of a
+    straight element), 3-point Gauss for bending.
+    """
+    if name == "lobatto":
+        return Integration("lobatto", lobatto3(), gauss(2))
+    if name == "gauss":
+        return Integration("gauss", gauss(5), gauss(3))
+    raise ValueError(f"unknown integration {name!r}; choose 'lobatto' or 'gauss'")
+
+
+INTEGRATIONS = ("lobatto", "gauss")
+
+
+@njit(cache=True, inline="always")
+def shape_functions(xi, L, S):
+    """Write the Hermite functions S_1..S_4 at xi = s/L into S (4,)."""
+    xi2 = xi * xi
+    xi3 = xi2 * xi
+    S[0] = 1.0 - 3.0 * xi2 + 2.0 * xi3
+    S[1] = L * (xi - 2.0 * xi2 + xi3)
+    S[2] = 3.0 * xi2 - 2.0 * xi3
+    S[3] = L * (xi3 - xi2)
+
+
+@njit(cache=True, inline="always")
+def shape_derivatives(xi, L, d1, d2):
+    """Write dS/ds into d1 (4,) and d2S/ds2 into d2 (4,) at xi = s/L."""
+    xi2 = xi * xi
+    d1[0] = (-6.0 * xi + 6.0 * xi2) / L
+    d1[1] = 1.0 - 4.0 * xi + 3.0 * xi2
+    d1[2] = (6.0 * xi - 6.0 * xi2) / L
+    d1[3] = 3.0 * xi2 - 2.0 * xi
+    d2[0] = (-6.0 + 12.0 * xi) / (L * L)
+    d2[1] = (-4.0 + 6.0 * xi) / L
+    d2[2] = (6.0 - 12.0 * xi) / (L * L)
+    d2[3] = (6.0 * xi - 2.0) / L
+
+
+@njit(cache=True, inline="always")
+def _interpolate(e, d, out):
+    """out = sum_n d[n] * e[2n:2n+2], the interpolated 2-vector."""
+    out[0] = d[0] * e[0] + d[1] * e[2] + d[2] * e[4] + d[3] * e[6]
+    out[1] = d[0] * e[1] + d[1] * e[3] + d[2] * e[5] + d[3] * e[7]
+
+
+@njit(cache=True)
+def strain_curvature(e, L, xi, out):
+    """Write [eps, kappa, |r'|] at xi = s/L of an element with coordinates e into out (3,)."""
+    d1 = np.empty(4)
+    d2 = np.empty(4)
+    a = np.empty(2)
+    b = np.empty(2)
+    shape_derivatives(xi, L, d1, d2)
+    _interpolate(e, d1, a)
+    _interpolate(e, d2, b)
+    n = a[0] * a[0] + a[1] * a[1]
+    out[0] = 0.5 * (n - 1.0)
+    out[1] = (a[0] * b[1] - a[1] * b[0]) / n
+    out[2] = np.sqrt(n)
+
+
+@njit(cache=True)
+def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
+    """Strain energy of one element; scratch is a (4, 4) work array."""
+    d1 = scratch[0]
+    d2 = scratch[1]
+    a = scratch[2, :2]
+    b = scratch[3, :2]
+    U = 0.0
+    for p in range(ax_xi.shape[0]):
+        shape_derivatives(ax_xi[p], L, d1, d2)
+        _interpolate(e, d1, a)
+        eps = 0.5 * (a[0] * a[0] + a[1] * a[1] - 1.0)
+        U += 0.5 * ax_w[p] * L * EA * eps * eps
+    for p in range(bd_xi.shape[0]):
+        shape_derivatives(bd_xi[p], L, d1, d2)
+        _interpolate(e, d1, a)
+        _interpolate(e, d2, b)
+        kappa = (a[0] * b[1] - a[1] * b[0]) / (a[0] * a[0] + a[1] * a[1])
+        U += 0.5 * bd_w[p] * L * EI * kappa * kappa
+    return U
+
+
+@njit(cache=True)
+def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, scratch):
+    """Write the elastic force dU/de into f (8,) and, if with_tangent, d2U/de2 into k (8, 8).
+
+    scratch is a (4, 8) work array; nothing is allocated.
+    """
+    d1 = scratch[0, :4]
+    d2 = scratch[0, 4:]
+    g = scratch[1]
+    a = scratch[2, :2]
+    b = scratch[2, 2:4]
+    ka = scratch[2, 4:6]
+    kb = scratch[2, 6:8]
+    f[:] = 0.0
+    if with_tangent:
+        k[:, :] = 0.0
+
+    # axial term: eps = (a.a - 1)/2, deps/de_(2n+c) = d1[n] a[c]
+    for p in range(ax_xi.shape[0]):
+        shape_derivatives(ax_xi[p], L, d1, d2)
+        _interpolate(e, d1, a)
+        eps = 0.5 * (a[0] * a[0] + a[1] * a[1] - 1.0)
+        wt = ax_w[p] * L * EA
+        for n in range(4):
+            g[2 * n] = d1[n] * a[0]
+            g[2 * n + 1] = d1[n] * a[1]
+        for i in range(8):
+            f[i] += wt * eps * g[i]
+        if with_tangent:
+            for i in range(8):
+                for j in range(8):
+                    k[i, j] += wt * g[i] * g[j]
+            for n in range(4):
+                for m in range(4):
+                    v = wt * eps * d1[n] * d1[m]
+                    k[2 * n, 2 * m] += v
+                    k[2 * n + 1, 2 * m + 1] += v
+
+    # bending term: kappa = c / nn with c = a x b, nn = a.a
+    for p in range(bd_xi.shape[0]):
+        shape_derivatives(bd_xi[p], L, d1, d2)
+        _interpolate(e, d1, a)
+        _interpolate(e, d2, b)
+        nn = a[0] * a[0] + a[1] * a[1]
+        c = a[0] * b[1] - a[1] * b[0]
+        kappa = c / nn
+        inv = 1.0 / nn
+        inv2 = inv * inv
+        # dkappa/da = J b / nn - 2 c a / nn^2, J = [[0, 1], [-1, 0]]; dkappa/db = -J a / nn
+        ka[0] = b[1] * inv - 2.0 * c * a[0] * inv2
+        ka[1] = -b[0] * inv - 2.0 * c * a[1] * inv2
+        kb[0] = -a[1] * inv
+        kb[1] = a[0] * inv
+        wt = bd_w[p] * L * EI
+        for n in range(4):
+            g[2 * n] = d1[n] * ka[0] + d2[n] * kb[0]
+            g[2 * n + 1] = d1[n] * ka[1] + d2[n] * kb[1]
+        for i in range(8):
+            f[i] += wt * kappa * g[i]
+        if with_tangent:
+            for i in range(8):
+                for j in range(8):
+                    k[i, j] += wt * g[i] * g[j]
+            # second derivatives of kappa(a, b); d2kappa/db2 = 0
+            jb0 = b[1]
+            jb1 = -b[0]
+            inv3 = inv2 * inv
+            kaa00 = -4.0 * jb0 * a[0] * inv2 - 2.0 * c * inv2 + 8.0 * c * a[0] * a[0] * inv3
+            kaa11 = -4.0 * jb1 * a[1] * inv2 - 2.0 * c * inv2 + 8.0 * c * a[1] * a[1] * inv3
+            kaa01 = -2.0 * (jb0 * a[1] + a[0] * jb1) * inv2 + 8.0 * c * a[0] * a[1] * inv3
+            # d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2, a^T J = (-a1, a0)
+            kab00 = 2.0 * a[0] * a[1] * inv2
+            kab01 = inv - 2.0 * a[0] * a[0] * inv2
+            kab10 = -inv + 2.0 * a[1] * a[1] * inv2
+            kab11 = -2.0 * a[1] * a[0] * inv2
+            wk = wt * kappa
+            for n in range(4):
+                for m in range(4):
+                    p11 = d1[n] * d1[m]
+                    p12 = d1[n] * d2[m]
+                    p21 = d2[n] * d1[m]
+                    k[2 * n, 2 * m] += wk * (p11 * kaa00 + p12 * kab00 + p21 * kab00)
+                    k[2 * n, 2 * m + 1] += wk * (p11 * kaa01 + p12 * kab01 + p21 * kab10)
+                    k[2 * n + 1, 2 * m] += wk * (p11 * kaa01 + p12 * kab10 + p21 * kab01)
+                    k[2 * n + 1, 2 * m + 1] += wk * (p11 * kaa11 + p12 * kab11 + p21 * kab11)
+
+
+def mass_matrix(L: float, rho_A: float) -> np.ndarray:
+    """Consistent mass matrix int rhoA S^T S ds (8, 8), integrated exactly (degree 6)."""
+    rule = gauss(4)
+    S = np.empty(4)
+    m = np.zeros((4, 4))
+    for xi, w in zip(rule.points, rule.weights):
+        shape_functions(xi, L, S)
+        m += w * L * np.outer(S, S)
+    return rho_A * np.kron(m, np.eye(2))
+
+
+def load_vector(L: float, force_per_length) -> np.ndarray:
+    """Generalized force int S^T w ds (8,) of a constant force per undeformed length w."""
+    rule = gauss(2)
+    S = np.empty(4)
+    s = np.zeros(4)
+    for xi, w in zip(rule.points, rule.weights):
+        shape_functions(xi, L, S)
+        s += w * L * S
+    return np.kron(s, np.asarray(force_per_length, dtype=float))

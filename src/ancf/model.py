@@ -1,0 +1,214 @@
+"""What the user describes: members, sections, materials, supports, joints and loads of a planar structure."""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ancf.errors import ModelError
+
+JOINT_METHODS = ("transformation", "constraint")
+SUPPORT_KINDS = ("pinned", "clamped")
+
+
+def _positive(value, what: str) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be a number, got {value!r}") from None
+    if not math.isfinite(value) or value <= 0.0:
+        raise ModelError(f"{what} must be positive and finite, got {value!r}")
+    return value
+
+
+def _vector(value, what: str) -> tuple[float, float]:
+    try:
+        x, y = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ModelError(f"{what} must be a pair of numbers (x, y), got {value!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ModelError(f"{what} must be finite, got {value!r}")
+    return (x, y)
+
+
+@dataclass(frozen=True)
+class Material:
+    """Linear elastic material: Young's modulus E [Pa] and density [kg/m^3]."""
+
+    E: float
+    density: float
+
+    def __post_init__(self):
+        object.__setattr__(self, "E", _positive(self.E, "Young's modulus E"))
+        object.__setattr__(self, "density", _positive(self.density, "density"))
+
+
+@dataclass(frozen=True)
+class Section:
+    """Cross-section: area A [m^2] and second moment of area I [m^4]."""
+
+    A: float
+    I: float  # noqa: E741 - the standard symbol
+
+    def __post_init__(self):
+        object.__setattr__(self, "A", _positive(self.A, "section area A"))
+        object.__setattr__(self, "I", _positive(self.I, "section inertia I"))
+
+    @classmethod
+    def rectangle(cls, width: float, height: float) -> "Section":
+        """Rectangular section b x H: A = bH, I = bH^3/12."""
+        b = _positive(width, "section width")
+        h = _positive(height, "section height")
+        return cls(b * h, b * h**3 / 12.0)
+
+
+@dataclass(frozen=True)
+class Member:
+    """A straight member from `start` to `end`, meshed into `elements` equal elements."""
+
+    name: str
+    start: tuple[float, float]
+    end: tuple[float, float]
+    section: Section
+    material: Material
+    elements: int
+
+    @property
+    def length(self) -> float:
+        return math.dist(self.start, self.end)
+
+    @property
+    def direction(self) -> np.ndarray:
+        """Unit vector from start to end."""
+        return (np.array(self.end) - np.array(self.start)) / self.length
+
+    @property
+    def EA(self) -> float:
+        return self.material.E * self.section.A
+
+    @property
+    def EI(self) -> float:
+        return self.material.E * self.section.I
+
+    @property
+    def rho_A(self) -> float:
+        return self.material.density * self.section.A
+
+
+@dataclass(frozen=True)
+class Support:
+    """`pinned`: position fixed; `clamped`: position and slope direction fixed."""
+
+    point: tuple[float, float]
+    kind: str
+
+
+@dataclass(frozen=True)
+class Joint:
+    """A rigid joint at `point` modelled by `method`; `members` optionally names the members it joins."""
+
+    point: tuple[float, float]
+    method: str
+    members: tuple[str, ...] | None = None
+
+
+@dataclass(frozen=True)
+class PointLoad:
+    """Force (fx, fy) [N] at a node of the mesh."""
+
+    point: tuple[float, float]
+    force: tuple[float, float]
+
+
+@dataclass(frozen=True)
+class DistributedLoad:
+    """Force per undeformed length (fx, fy) [N/m] along a whole member, fixed in direction."""
+
+    member: str
+    force_per_length: tuple[float, float]
+
+
+@dataclass
+class Structure:
+    """A planar frame of straight members joined rigidly where their ends meet.
+
+    Every point where two or more member ends meet is a rigid joint; its method is
+    `joint_method` unless a `joint()` call sets it for that point.
+    """
+
+    joint_method: str = "transformation"
+    members: list[Member] = field(default_factory=list)
+    supports: list[Support] = field(default_factory=list)
+    joints: list[Joint] = field(default_factory=list)
+    point_loads: list[PointLoad] = field(default_factory=list)
+    distributed_loads: list[DistributedLoad] = field(default_factory=list)
+    gravity: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self):
+        if self.joint_method not in JOINT_METHODS:
+            raise ModelError(f"joint method must be one of {JOINT_METHODS}, got {self.joint_method!r}")
+
+    def add_member(self, name, start, end, section: Section, material: Material, elements: int) -> Member:
+        """Add a straight member; returns it."""
+        name = str(name)
+        if any(m.name == name for m in self.members):
+            raise ModelError(f"member {name!r}: a member of that name already exists")
+        where = f"member {name!r}"
+        start = _vector(start, f"{where}: start point")
+        end = _vector(end, f"{where}: end point")
+        if not isinstance(section, Section) or not isinstance(material, Material):
+            raise ModelError(f"{where}: section must be a Section and material a Material")
+        if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or elements < 1:
+            raise ModelError(f"{where}: number of elements must be a positive integer, got {elements!r}")
+        member = Member(name, start, end, section, material, int(elements))
+        if member.length <= 1e-12 * max(1.0, *map(abs, start + end)):
+            raise ModelError(f"{where}: zero length (start and end are both {start})")
+        self.members.append(member)
+        return member
+
+    def add_support(self, point, kind: str) -> Support:
+        """Support the structure at a member end: 'pinned' or 'clamped'."""
+        point = _vector(point, "support point")
+        if kind not in SUPPORT_KINDS:
+            raise ModelError(f"support at {point}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
+        support = Support(point, kind)
+        self.supports.append(support)
+        return support
+
+    def add_joint(self, point, method: str, members=None) -> Joint:
+        """Set the slope-discontinuity method of the joint at `point` (optionally naming its members)."""
+        point = _vector(point, "joint point")
+        if method not in JOINT_METHODS:
+            raise ModelError(f"joint at {point}: method must be one of {JOINT_METHODS}, got {method!r}")
+        joint = Joint(point, method, None if members is None else tuple(str(m) for m in members))
+        self.joints.append(joint)
+        return joint
+
+    def add_point_load(self, point, force) -> PointLoad:
+        """A constant force (fx, fy) at a mesh node."""
+        load = PointLoad(_vector(point, "point load position"), _vector(force, "point load force"))
+        self.point_loads.append(load)
+        return load
+
+    def add_distributed_load(self, member: str, force_per_length) -> DistributedLoad:
+        """A constant force per length (fx, fy) along a whole member."""
+        load = DistributedLoad(str(member), _vector(force_per_length, f"distributed load on {member!r}"))
+        self.distributed_loads.append(load)
+        return load
+
+    def set_gravity(self, acceleration) -> None:
+        """Gravitational acceleration vector (gx, gy) [m/s^2], e.g. (0, -9.81)."""
+        self.gravity = _vector(acceleration, "gravity")
+
+    def member(self, name: str) -> Member:
+        """The member called `name`."""
+        for m in self.members:
+            if m.name == name:
+                return m
+        raise ModelError(f"no member called {name!r}; members are {[m.name for m in self.members]}")
+
+    @property
+    def tolerance(self) -> float:
+        """Distance below which two points are the same point."""
+        extent = max((abs(c) for m in self.members for c in m.start + m.end), default=1.0)
+        return 1e-9 * max(extent, max((m.length for m in self.members), default=1.0))

@@ -1,0 +1,1 @@
+"""Static, modal and time-integration solvers; none of them knows about elements."""

@@ -1,0 +1,133 @@
+"""The equations a solver sees: M q'' + C_q^T lam = F_ext - F_int(q), C(q) = 0, in reduced coordinates.
+
+Unknowns are x = [q (n), lam (m)]. Matrices share one CSR pattern of size n + m, so a solver
+combines mass, stiffness and constraint entries by adding data arrays.
+"""
+
+import numpy as np
+
+from ancf.assembly import Assembler, Pattern
+from ancf.elements import cable2d
+from ancf.errors import ModelError
+from ancf.joints import (
+    POSITION,
+    CoordinateMap,
+    assemble_slope_constraints,
+    build_coordinate_map,
+    constraint_dofs,
+    free_members,
+)
+from ancf.mesh import Mesh, build_mesh
+from ancf.model import Structure
+
+
+class System:
+    """A structure meshed, with its joints and supports, ready for a solver."""
+
+    def __init__(self, structure: Structure, integration: str = "lobatto"):
+        self.structure = structure
+        self.integration = cable2d.integration(integration)
+        self.mesh: Mesh = build_mesh(structure)
+        self.cmap: CoordinateMap = build_coordinate_map(self.mesh)
+        self.assembler = Assembler(self.mesh, self.cmap, self.integration)
+        self.n = self.cmap.n
+        self.m = self.cmap.constraints.count
+        self.N = self.n + self.m
+        dofs = constraint_dofs(self.cmap)
+        lam_rows = np.broadcast_to(self.n + np.arange(self.m)[:, None], dofs.shape)
+        self.pattern = Pattern(
+            self.N,
+            [
+                self.assembler.element_entries(),
+                (lam_rows, dofs),
+                (dofs, lam_rows),
+                (np.broadcast_to(dofs[:, :, None], (self.m, 4, 4)), np.broadcast_to(dofs[:, None, :], (self.m, 4, 4))),
+            ],
+        )
+        self.assembler.bind(self.pattern)
+        self.mass_data = self.assembler.mass_data
+        self._jac_pos = np.stack(
+            [self.pattern.positions(lam_rows, dofs), self.pattern.positions(dofs, lam_rows)], axis=1
+        )
+        self._hess_pos = self.pattern.positions(
+            np.broadcast_to(dofs[:, :, None], (self.m, 4, 4)), np.broadcast_to(dofs[:, None, :], (self.m, 4, 4))
+        )
+        self.element_loads = self._element_loads()
+        self.external_force = self.assembler.reduce_vector(self.element_loads) + self._point_loads()
+
+    @property
+    def q0(self) -> np.ndarray:
+        """Reduced coordinates of the undeformed structure."""
+        return self.cmap.q0.copy()
+
+    def _element_loads(self) -> np.ndarray:
+        """Gravity and distributed loads of every element as element vectors (elements, 8)."""
+        s, mesh = self.structure, self.mesh
+        g = np.array(s.gravity)
+        loads = np.array(
+            [cable2d.load_vector(L, g * ra) for L, ra in zip(mesh.element_length, mesh.element_rho_A)]
+        ).reshape(mesh.n_elements, 8)
+        names = [m.name for m in s.members]
+        for load in s.distributed_loads:
+            if load.member not in names:
+                raise ModelError(f"distributed load: no member called {load.member!r}; members are {names}")
+            mi = names.index(load.member)
+            for el in range(mesh.member_first_element[mi], mesh.member_first_element[mi + 1]):
+                loads[el] += cable2d.load_vector(mesh.element_length[el], load.force_per_length)
+        return loads
+
+    def _point_loads(self) -> np.ndarray:
+        """Point loads on the reduced position coordinates of their nodes."""
+        F = np.zeros(self.n)
+        for load in self.structure.point_loads:
+            nodes = self.mesh.find_nodes(load.point)
+            if not nodes:
+                raise ModelError(f"point load at {load.point}: no mesh node there (loads act at nodes)")
+            for c in range(2):
+                d = self.cmap.idx[nodes[0], POSITION, c]
+                if d >= 0:  # a load on a fixed position goes straight into the support
+                    F[d] += load.force[c]
+        return F
+
+    def check_supported(self) -> None:
+        """Raise a ModelError naming the members that the supports leave free to move rigidly."""
+        free = free_members(self.mesh)
+        if free:
+            groups = "; ".join(", ".join(repr(n) for n in g) for g in free)
+            raise ModelError(
+                f"the structure is not supported against rigid motion (members {groups}): "
+                "add a clamped support, or pinned supports at two different points"
+            )
+
+    def elastic(self, q: np.ndarray, F: np.ndarray, K_data: np.ndarray | None) -> None:
+        """Add the elastic force to F[:n] and, unless K_data is None, the stiffness to K_data."""
+        self.assembler.elastic(q, F, K_data)
+
+    def constraints(self, q, lam, scale: float, R: np.ndarray, data: np.ndarray | None) -> None:
+        """Add scale C_q^T lam to R[:n], write scale C(q) to R[n:]; tangent terms into data unless None."""
+        c = self.cmap.constraints
+        with_tangent = data is not None
+        assemble_slope_constraints(
+            q,
+            lam,
+            scale,
+            self.cmap.idx,
+            self.cmap.T,
+            c.node_j,
+            c.node_k,
+            c.cos_theta,
+            c.sin_theta,
+            self.n,
+            R,
+            data if with_tangent else np.empty(0),
+            self._jac_pos,
+            self._hess_pos,
+            with_tangent,
+        )
+
+    def strain_energy(self, q: np.ndarray) -> float:
+        return self.assembler.strain_energy(q)
+
+    def csr(self, data: np.ndarray):
+        """The N x N sparse matrix with this system's pattern and the given data."""
+        return self.pattern.csr(data)
