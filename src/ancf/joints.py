@@ -22,7 +22,7 @@ import numpy as np
 from numba import njit
 
 from ancf.errors import ModelError
-from ancf.mesh import Mesh, MemberEnd
+from ancf.mesh import MemberEnd, Mesh
 
 POSITION, SLOPE = 0, 1
 
@@ -313,9 +313,7 @@ def assemble_slope_constraints(
                     v = 0.0
                     for x in range(2):
                         tk = T[nk, 1, x, a]
-                        v += tk * (
-                            (s if x == 0 else -c) * T[nj, 1, 0, b] + (c if x == 0 else s) * T[nj, 1, 1, b]
-                        )
+                        v += tk * ((s if x == 0 else -c) * T[nj, 1, 0, b] + (c if x == 0 else s) * T[nj, 1, 1, b])
                     v *= scale * lam[i]
                     p = hess_pos[i, 2 + a, b]
                     if p >= 0:

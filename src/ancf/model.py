@@ -148,14 +148,38 @@ class Structure:
         if self.joint_method not in JOINT_METHODS:
             raise ModelError(f"joint method must be one of {JOINT_METHODS}, got {self.joint_method!r}")
 
-    def add_member(self, name, start, end, section: Section, material: Material, elements: int) -> Member:
-        """Add a straight member; returns it."""
+    def add_member(
+        self,
+        name,
+        start,
+        end,
+        section: Section | None = None,
+        material: Material | None = None,
+        elements: int = 1,
+        *,
+        width: float | None = None,
+        height: float | None = None,
+        E: float | None = None,
+        density: float | None = None,
+    ) -> Member:
+        """Add a straight member; the section may be given as width x height, the material as E, density."""
         name = str(name)
-        if any(m.name == name for m in self.members):
-            raise ModelError(f"member {name!r}: a member of that name already exists")
         where = f"member {name!r}"
-        start = _vector(start, f"{where}: start point")
-        end = _vector(end, f"{where}: end point")
+        if any(m.name == name for m in self.members):
+            raise ModelError(f"{where}: a member of that name already exists")
+        try:
+            if section is None:
+                if width is None or height is None:
+                    raise ModelError("give a section, or its width and height")
+                section = Section.rectangle(width, height)
+            if material is None:
+                if E is None or density is None:
+                    raise ModelError("give a material, or E and density")
+                material = Material(E, density)
+            start = _vector(start, "start point")
+            end = _vector(end, "end point")
+        except ModelError as err:
+            raise ModelError(f"{where}: {err}") from None
         if not isinstance(section, Section) or not isinstance(material, Material):
             raise ModelError(f"{where}: section must be a Section and material a Material")
         if isinstance(elements, bool) or not isinstance(elements, (int, np.integer)) or elements < 1:

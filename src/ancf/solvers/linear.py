@@ -27,7 +27,9 @@ class SparseLU:
             raise SingularMatrixError(str(err)) from None
         d = np.abs(self._lu.U.diagonal())
         if not np.all(np.isfinite(d)) or d.min() <= 1e-14 * d.max():
-            raise SingularMatrixError(f"pivot ratio {d.min() / d.max():.1e}: the matrix is singular to working precision")
+            raise SingularMatrixError(
+                f"pivot ratio {d.min() / d.max():.1e}: the matrix is singular to working precision"
+            )
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         return self._lu.solve(rhs)

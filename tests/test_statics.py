@@ -1,0 +1,113 @@
+"""Statics against closed-form and independent solutions."""
+
+import numpy as np
+import pytest
+from frame_theory import displacement
+
+import ancf
+
+E, RHO = 2.0e11, 7800.0
+
+
+def cantilever(n_elements, length=1.0, height=0.01, width=0.01, integration="lobatto"):
+    s = ancf.Structure()
+    s.add_member("beam", (0, 0), (length, 0), elements=n_elements, width=width, height=height, E=E, density=RHO)
+    s.add_support((0, 0), "clamped")
+    return s
+
+
+def tip(solution):
+    return solution.system.cmap.expand(solution.q)[-1]
+
+
+@pytest.mark.parametrize("integration", ["lobatto", "gauss"])
+def test_linear_cantilever_tip_deflection(integration):
+    s = cantilever(4)
+    EI = s.members[0].EI
+    P = 1e-5 * 3 * EI  # tip deflection 1e-5 L: linear to about 1e-10
+    s.add_point_load((1.0, 0.0), (0.0, -P))
+    sol = ancf.solve_static(ancf.System(s, integration), load_steps=1)
+    exact = -P / (3 * EI)
+    assert abs(tip(sol)[1] - exact) < 1e-6 * abs(exact)
+
+
+def elastica_tip(n_elements, load_steps=10):
+    s = cantilever(n_elements, height=0.005)  # L/h = 200
+    EI = s.members[0].EI
+    s.add_point_load((1.0, 0.0), (0.0, -3.0 * EI))  # alpha = P L^2 / EI = 3
+    sol = ancf.solve_static(ancf.System(s), load_steps=load_steps)
+    r = tip(sol)[:2]
+    return np.array([1.0 - r[0], r[1]]), sol
+
+
+def test_large_deflection_cantilever_matches_the_elastica():
+    exact = np.array([0.254420, -0.603253])  # inextensible elastica, alpha = 3
+    tips = [elastica_tip(n)[0] for n in (4, 8, 16, 32)]
+    assert np.abs(tips[-1] - exact).max() < 1e-4
+    # converges: each halving of the element size shrinks the change by more than 4x
+    changes = [np.abs(b - a).max() for a, b in zip(tips, tips[1:])]
+    assert all(b < a / 4 for a, b in zip(changes, changes[1:])), changes
+
+
+def test_newton_converges_quadratically():
+    _, sol = elastica_tip(8, load_steps=3)
+    for step in sol.steps:
+        r = step.residuals
+        assert r[-1] < 1e-8  # converged to near round-off (about 3e-10 here)
+        # once close, each residual is below a constant times the square of the one before; with
+        # linear convergence (an inexact tangent) b / a^2 would grow like 1 / a, past 1e3 here
+        pairs = [(a, b) for a, b in zip(r, r[1:]) if 1e-9 < b < a < 1e-2]
+        assert pairs and all(b < 100 * a**2 for a, b in pairs), r
+
+
+def frame_member(name, start, end, n=4, height=0.02):
+    return dict(name=name, start=start, end=end, n=n, height=height)
+
+
+def solve_frame(members, loads, root, method="transformation", integration="lobatto"):
+    """ancf's solution of a clamped tree frame; members given inboard to outboard."""
+    s = ancf.Structure(joint_method=method)
+    theory = []
+    for m in members:
+        start, end = m.get("model_start", m["start"]), m.get("model_end", m["end"])
+        member = s.add_member(m["name"], start, end, elements=m["n"], width=0.01, height=m["height"], E=E, density=RHO)
+        theory.append(dict(start=m["start"], end=m["end"], EA=member.EA, EI=member.EI))
+    s.add_support(root, "clamped")
+    for x, f in loads:
+        s.add_point_load(x, f)
+    sol = ancf.solve_static(ancf.System(s, integration), load_steps=1)
+    return sol, theory
+
+
+def node_displacement(sol, xy):
+    system = sol.system
+    node = system.mesh.find_nodes(xy)[0]
+    return system.cmap.expand(sol.q)[node, :2] - np.asarray(xy)
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_l_frame_matches_linear_frame_theory(method):
+    members = [frame_member("column", (0, 0), (0, 0.8)), frame_member("beam", (0, 0.8), (0.6, 0.8), height=0.015)]
+    P, H = 2e-4, 3e-3  # small: displacements about 1e-6 of the size
+    loads = [((0.6, 0.8), (H, -P))]
+    sol, theory = solve_frame(members, loads, (0, 0), method)
+    u = node_displacement(sol, (0.6, 0.8))
+    exact = [displacement(theory, loads, (0.6, 0.8), d) for d in ((1, 0), (0, 1))]
+    assert np.abs(u - exact).max() < 1e-4 * np.abs(exact).max()
+    assert np.abs(exact).min() > 0.05 * np.abs(exact).max()  # both components matter
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_t_joint_with_three_members_matches_linear_frame_theory(method):
+    members = [
+        frame_member("column", (0, -1.0), (0, 0)),
+        # the left arm is described from its tip to the joint: its slope points into the joint
+        dict(frame_member("left", (0, 0), (-0.6, 0), height=0.012), model_start=(-0.6, 0), model_end=(0, 0)),
+        frame_member("right", (0, 0), (0.8, 0.3), height=0.016),
+    ]
+    loads = [((-0.6, 0), (0.0, -1.5e-4)), ((0.8, 0.3), (2e-3, -2.5e-4))]
+    sol, theory = solve_frame(members, loads, (0, -1.0), method)
+    for point in ((-0.6, 0), (0.8, 0.3), (0, 0)):
+        u = node_displacement(sol, point)
+        exact = np.array([displacement(theory, loads, point, d) for d in ((1, 0), (0, 1))])
+        assert np.abs(u - exact).max() < 1e-4 * np.abs(exact).max(), (point, u, exact)
