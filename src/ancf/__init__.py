@@ -3,6 +3,8 @@
 from ancf.errors import ModelError, SolverError
 from ancf.model import Material, Section, Structure
 from ancf.post import JointSide, SectionValues, along_member, joint_sides, member_values
+from ancf.solution import Trajectory
+from ancf.solvers.generalized_alpha import GeneralizedAlpha, Newton, solve_dynamic
 from ancf.solvers.modal import Modes, linear_modes
 from ancf.solvers.static import StaticSolution, solve_static
 from ancf.system import System
@@ -10,19 +12,23 @@ from ancf.system import System
 __version__ = "0.1.0"
 
 __all__ = [
+    "GeneralizedAlpha",
     "JointSide",
     "Material",
     "ModelError",
     "Modes",
+    "Newton",
     "Section",
     "SectionValues",
     "SolverError",
     "StaticSolution",
     "Structure",
     "System",
+    "Trajectory",
     "along_member",
     "joint_sides",
     "linear_modes",
     "member_values",
+    "solve_dynamic",
     "solve_static",
 ]

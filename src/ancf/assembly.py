@@ -189,3 +189,13 @@ class Pattern:
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         """The CSR matrix of this pattern holding `data`."""
         return sp.csr_matrix((data, self.indices, self.indptr), shape=(self.N, self.N))
+
+
+@njit(cache=True)
+def csr_matvec_add(indptr, indices, data, x, out, rows):
+    """out[:rows] += A[:rows] @ x for the CSR matrix (indptr, indices, data)."""
+    for i in range(rows):
+        v = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            v += data[p] * x[indices[p]]
+        out[i] += v

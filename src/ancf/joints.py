@@ -187,28 +187,32 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
             A = rotation(angle_between(t_ref, mesh.node_slope[node]))
             b.set_block(node, SLOPE, dofs, A @ basis)
 
+    # number the coordinates in mesh-node order, a whole joint when its first node comes up,
+    # so that a chain of members gives a banded matrix
+    done_points: set[int] = set()
     for node in range(mesh.n_nodes):
-        if node in point_of_node:
+        p = point_of_node.get(node)
+        if p is None:
+            position_block([node])
+            slope_group([node])
             continue
-        position_block([node])
-        slope_group([node])
-
-    for p, ends in enumerate(mesh.point_ends):
+        if p in done_points:
+            continue
+        done_points.add(p)
+        ends = mesh.point_ends[p]
         nodes = [e.node for e in ends]
         point_position[p] = position_block(nodes)
         method = methods.get(p)
-        if method is None:
-            slope_group(nodes)
-            continue
-        if method == "transformation":
+        if method is None or method == "transformation":
             slope_group(nodes)
         else:
-            for k, node in enumerate(nodes):
-                slope_group([node])
-                if k > 0 and supports.get(node) != "clamped":
-                    theta = angle_between(mesh.node_slope[nodes[0]], mesh.node_slope[node])
-                    constraints.append((nodes[0], node, theta, len(joints)))
-        joints.append(JointInfo(p, tuple(mesh.points[p]), method, ends))
+            for k, end_node in enumerate(nodes):
+                slope_group([end_node])
+                if k > 0 and supports.get(end_node) != "clamped":
+                    theta = angle_between(mesh.node_slope[nodes[0]], mesh.node_slope[end_node])
+                    constraints.append((nodes[0], end_node, theta, len(joints)))
+        if method is not None:
+            joints.append(JointInfo(p, tuple(mesh.points[p]), method, ends))
 
     cons = np.array(constraints, dtype=float).reshape(-1, 4)
     return CoordinateMap(

@@ -6,7 +6,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 
 import numpy as np
 
-from ancf.assembly import Assembler, Pattern
+from ancf.assembly import Assembler, Pattern, csr_matvec_add
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -125,8 +125,24 @@ class System:
             with_tangent,
         )
 
+    def add_mass_times(self, a: np.ndarray, out: np.ndarray) -> None:
+        """out[:n] += M a."""
+        p = self.pattern
+        csr_matvec_add(p.indptr, p.indices, self.mass_data, a, out, self.n)
+
     def strain_energy(self, q: np.ndarray) -> float:
         return self.assembler.strain_energy(q)
+
+    def describe(self, i: int) -> str:
+        """Where unknown i of x = [q, lam] lives, in the user's terms."""
+        if i >= self.n:
+            joint = self.cmap.joints[self.cmap.constraints.joint[i - self.n]]
+            return f"slope constraint of the joint at {joint.xy}"
+        node, block, _ = (int(v[0]) for v in np.nonzero(self.cmap.idx == i))
+        member = int(np.searchsorted(self.mesh.member_first_node, node, side="right") - 1)
+        local = node - self.mesh.member_first_node[member]
+        what = "position" if block == POSITION else "slope"
+        return f"{what} of node {local} of member {self.structure.members[member].name!r}"
 
     def csr(self, data: np.ndarray):
         """The N x N sparse matrix with this system's pattern and the given data."""

@@ -1,0 +1,62 @@
+"""A time series of states at output instants, with the solver's work counters."""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ancf.post import JointSide, joint_sides
+from ancf.system import System
+
+
+@dataclass
+class StepRecord:
+    """Per accepted step: end time, step size, Newton iterations, final relative residual."""
+
+    t: list[float] = field(default_factory=list)
+    h: list[float] = field(default_factory=list)
+    iterations: list[int] = field(default_factory=list)
+    residual: list[float] = field(default_factory=list)
+
+
+@dataclass
+class Trajectory:
+    """States at the output instants: coordinates, velocities, accelerations, multipliers, energies."""
+
+    system: System
+    t: np.ndarray
+    q: np.ndarray  # (instants, n)
+    v: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray  # (instants, m), physical (unscaled) multipliers
+    kinetic: np.ndarray
+    strain: np.ndarray
+    potential: np.ndarray  # of gravity and the constant applied loads
+    constraint_residual: np.ndarray  # max |C| at each instant
+    steps: StepRecord
+    n_step_reductions: int  # steps that had to be halved (counted once per halving)
+    n_factorizations: int
+    completed: bool = True
+    message: str = ""
+
+    @property
+    def total_energy(self) -> np.ndarray:
+        return self.kinetic + self.strain + self.potential
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.steps.t)
+
+    @property
+    def n_iterations(self) -> int:
+        return int(np.sum(self.steps.iterations))
+
+    def index(self, t: float) -> int:
+        """Index of the output instant t (which must be one of them, to round-off)."""
+        i = int(np.argmin(np.abs(self.t - t)))
+        if abs(self.t[i] - t) > 1e-9 * max(1.0, abs(t)):
+            raise KeyError(f"t = {t} is not an output instant (nearest {self.t[i]})")
+        return i
+
+    def joint_sides(self, i: int) -> list[JointSide]:
+        """Both kinds of joint strain on every side of every joint at output instant i."""
+        return joint_sides(self.system, self.q[i], self.a[i])

@@ -1,0 +1,294 @@
+"""Generalized-alpha for the index-3 DAE M q'' + C_q^T lam = F_ext - F_int(q), C(q) = 0.
+
+Arnold & Bruels (2007): with the auxiliary acceleration aa,
+
+    q1 = q + h v + h^2 (1/2 - beta) aa + h^2 beta aa1
+    v1 = v + h (1 - gamma) aa + h gamma aa1
+    (1 - alpha_m) aa1 + alpha_m aa = (1 - alpha_f) a1 + alpha_f a
+
+and the equations of motion and constraints hold exactly at t + h. Newton solves for q1 and
+lam1 with the exact tangent beta' M + K + (C_q^T lam)_q. The constraint rows and the
+multipliers are scaled by beta' m + k (typical mass and stiffness entries) so that Newton's
+matrix stays well conditioned as h -> 0 (Bottasso, Bauchau & Cardona 2007).
+Chung-Hulbert parameters from the spectral radius at infinity rho_inf; rho_inf = 1 is the
+trapezoidal rule (no numerical damping).
+"""
+
+import math
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from ancf.errors import SolverError
+from ancf.joints import constraint_dofs, slope_constraint_values
+from ancf.solution import StepRecord, Trajectory
+from ancf.solvers.linear import SingularMatrixError, SparseLU, choose_solver
+from ancf.system import System
+
+
+@dataclass(frozen=True)
+class GeneralizedAlpha:
+    """Chung-Hulbert generalized-alpha parameters from the spectral radius at infinity."""
+
+    rho_inf: float = 0.8
+    order: ClassVar[int] = 2
+
+    def __post_init__(self):
+        if not 0.0 <= self.rho_inf <= 1.0:
+            raise ValueError(f"rho_inf must be in [0, 1], got {self.rho_inf}")
+
+    @property
+    def alpha_m(self) -> float:
+        return (2.0 * self.rho_inf - 1.0) / (self.rho_inf + 1.0)
+
+    @property
+    def alpha_f(self) -> float:
+        return self.rho_inf / (self.rho_inf + 1.0)
+
+    @property
+    def gamma(self) -> float:
+        return 0.5 + self.alpha_f - self.alpha_m
+
+    @property
+    def beta(self) -> float:
+        return 0.25 * (self.gamma + 0.5) ** 2
+
+
+@dataclass(frozen=True)
+class Newton:
+    """Newton settings: a step converges when all three criteria hold.
+
+    rtol: residual norm relative to the larger of |F_ext| and |M a|; xtol: last increment
+    (max norm) relative to 1 + the structure's size, and the constraint residual |C| (slopes,
+    dimensionless); modified: reuse one factorization for all iterations of a step.
+    """
+
+    rtol: float = 1e-8
+    xtol: float = 1e-10
+    max_iterations: int = 25
+    modified: bool = False
+
+    def __post_init__(self):
+        if not (self.rtol > 0 and self.xtol > 0 and self.max_iterations >= 1):
+            raise ValueError(f"Newton tolerances must be positive and max_iterations >= 1, got {self}")
+
+
+class _Failure(Exception):
+    """A step did not converge: why, the relative residual, and the worst unknown."""
+
+    def __init__(self, why: str, residual: float, worst: int):
+        super().__init__(why)
+        self.why, self.residual, self.worst = why, residual, worst
+
+
+class _Stepper:
+    """State and preallocated work arrays of one generalized-alpha integration."""
+
+    def __init__(self, system: System, method: GeneralizedAlpha, newton: Newton, linear_solver: str):
+        self.system, self.method, self.newton = system, method, newton
+        n, N = system.n, system.N
+        self.n = n
+        self.F_ext = system.external_force
+        self.R = np.empty(N)
+        self.data = np.empty(system.pattern.nnz)
+        self.solver = choose_solver(system.pattern, n, constraint_dofs(system.cmap), linear_solver)
+        self.n_factorizations = 0
+        K0 = np.zeros(system.pattern.nnz)
+        system.elastic(system.q0, np.zeros(N), K0)
+        csr = system.csr
+        self.k_typical = float(np.abs(csr(K0).diagonal()[:n]).mean())
+        self.m_typical = float(np.abs(csr(system.mass_data).diagonal()[:n]).mean())
+        extent = np.ptp(system.mesh.node_xy, axis=0).max()
+        self.x_scale = 1.0 + extent
+        self.Ma = np.empty(n)
+
+    def initial_state(self):
+        """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
+        s, n = self.system, self.n
+        q = s.q0
+        v = np.zeros(n)
+        scale = self.m_typical
+        R = np.zeros(s.N)
+        data = s.mass_data.copy()
+        R[:n] -= self.F_ext
+        s.elastic(q, R, None)
+        s.constraints(q, np.zeros(s.m), scale, R, data)  # C(q0) = 0 and v = 0: zero right-hand side rows
+        R[n:] = 0.0
+        lu = SparseLU(s.pattern)
+        lu.factor(data)
+        x = -lu.solve(R)
+        return q, v, x[:n].copy(), x[:n].copy(), x[n:] * scale
+
+    def step(self, q, v, a, aa, lam, h):
+        """One step of size h from (q, v, a, aa, lam); returns the new state, iterations, residual."""
+        s, n, g, nw = self.system, self.n, self.method, self.newton
+        am, af, beta, gamma = g.alpha_m, g.alpha_f, g.beta, g.gamma
+        beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
+        gamma_p = gamma / (beta * h)
+        scale = beta_p * self.m_typical + self.k_typical
+        a1 = a.copy()
+        aa1 = (a - am * aa) / (1.0 - am)
+        q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
+        v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
+        lam_hat = lam / scale
+        R, data = self.R, self.data
+        dq_norm = np.inf
+        for it in range(nw.max_iterations + 1):
+            R[:] = 0.0
+            R[:n] -= self.F_ext
+            s.add_mass_times(a1, R)
+            F_ref = max(np.linalg.norm(self.F_ext), np.linalg.norm(R[:n] + self.F_ext), 1e-300)
+            fresh = not nw.modified or it == 0
+            if fresh:
+                np.multiply(s.mass_data, beta_p, out=data)
+            s.elastic(q1, R, data if fresh else None)
+            s.constraints(q1, lam_hat, scale, R, data if fresh else None)
+            r = np.linalg.norm(R[:n]) / F_ref
+            c = np.abs(R[n:]).max(initial=0.0) / scale
+            if not (math.isfinite(r) and math.isfinite(c)):
+                raise _Failure("the residual is not finite", r, int(np.argmax(~np.isfinite(R))))
+            if (
+                it > 0
+                and c <= nw.xtol
+                and ((r <= nw.rtol and dq_norm <= nw.xtol * self.x_scale) or dq_norm <= 1e-14 * self.x_scale)
+            ):
+                return q1, v1, a1, aa1, lam_hat * scale, it, r
+            if it == nw.max_iterations:
+                break
+            if fresh:
+                try:
+                    self.solver.factor(data)
+                except SingularMatrixError as err:
+                    raise _Failure(f"Newton's matrix is singular ({err})", r, int(np.argmax(np.abs(R)))) from None
+                self.n_factorizations += 1
+            dx = self.solver.solve(R)
+            dq = dx[:n]
+            q1 -= dq
+            a1 -= beta_p * dq
+            v1 -= gamma_p * dq
+            aa1 -= dq / (beta * h * h)
+            lam_hat -= dx[n:]
+            dq_norm = np.abs(dq).max()
+        raise _Failure(f"no convergence in {nw.max_iterations} iterations", r, int(np.argmax(np.abs(R))))
+
+
+def _time_grid(t_end: float, step: float, output_times) -> np.ndarray:
+    """Multiples of the step up to t_end, with every output instant inserted exactly."""
+    k = int(math.floor(t_end / step * (1 + 1e-12)))
+    grid = np.concatenate([np.arange(1, k + 1) * step, np.asarray(output_times, dtype=float), [t_end]])
+    grid = np.unique(grid[grid > 0])
+    keep = np.concatenate([[True], np.diff(grid) > 1e-9 * step])
+    grid = grid[keep]
+    grid[-1] = t_end
+    return grid
+
+
+def solve_dynamic(
+    system: System,
+    t_end: float,
+    step: float,
+    integrator: GeneralizedAlpha | None = None,
+    newton: Newton | None = None,
+    output_times=None,
+    max_step_halvings: int = 20,
+    linear_solver: str = "auto",
+    progress=None,
+) -> Trajectory:
+    """Integrate from rest in the undeformed state to t_end with steps of `step`.
+
+    output_times: instants to record (hit exactly); None records every step (and t = 0).
+    A step whose Newton iteration fails is halved, up to max_step_halvings times in a row;
+    if it still fails, SolverError is raised, its `trajectory` attribute holding every output
+    instant computed so far. progress(t) is called after every step if given.
+    """
+    integrator = integrator or GeneralizedAlpha()
+    newton = newton or Newton()
+    if not (step > 0 and t_end > 0 and math.isfinite(step) and math.isfinite(t_end)):
+        raise ValueError(f"t_end and step must be positive, got t_end={t_end}, step={step}")
+    record_every_step = output_times is None
+    outputs = np.array([] if output_times is None else sorted(output_times), dtype=float)
+    if outputs.size and (outputs[0] < 0 or outputs[-1] > t_end * (1 + 1e-12)):
+        raise ValueError(f"output instants must lie in [0, t_end = {t_end}], got {list(outputs)}")
+    grid = _time_grid(t_end, step, outputs)
+    stepper = _Stepper(system, integrator, newton, linear_solver)
+    steps = StepRecord()
+    records: list[tuple] = []
+    M = system.csr(system.mass_data)[: system.n, : system.n]
+    F_ext = system.external_force
+
+    def record(t, state):
+        q, v, a, _, lam = state
+        C = slope_constraint_values(system.cmap, q)
+        records.append(
+            (
+                t,
+                q.copy(),
+                v.copy(),
+                a.copy(),
+                lam.copy(),
+                0.5 * v @ (M @ v),
+                system.strain_energy(q),
+                -F_ext @ q,
+                np.abs(C).max(initial=0.0),
+            )
+        )
+
+    def trajectory(completed=True, message=""):
+        cols = list(zip(*records)) if records else [[]] * 9
+        arr = [np.array(c) for c in cols]
+        return Trajectory(
+            system,
+            arr[0],
+            arr[1],
+            arr[2],
+            arr[3],
+            arr[4].reshape(len(records), system.m),
+            arr[5],
+            arr[6],
+            arr[7],
+            arr[8],
+            steps,
+            n_halvings,
+            stepper.n_factorizations,
+            completed,
+            message,
+        )
+
+    state = stepper.initial_state()
+    t = 0.0
+    n_halvings = 0
+    if record_every_step or np.any(np.abs(outputs) <= 1e-12):
+        record(0.0, state)
+    for t_next in grid:
+        h = t_next - t
+        depth = 0
+        while t < t_next - 1e-12 * t_next:
+            h = min(h, t_next - t)
+            try:
+                *new, its, r = stepper.step(*state, h)
+            except _Failure as fail:
+                if depth >= max_step_halvings:
+                    message = (
+                        f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
+                        f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
+                        f"{system.describe(fail.worst)}. Output up to t = {t:.6g} s is kept."
+                    )
+                    err = SolverError(message)
+                    err.trajectory = trajectory(False, message)
+                    raise err from None
+                h /= 2.0
+                depth += 1
+                n_halvings += 1
+                continue
+            state = tuple(new)
+            t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
+            steps.t.append(t)
+            steps.h.append(h)
+            steps.iterations.append(its)
+            steps.residual.append(r)
+            if progress is not None:
+                progress(t)
+        if record_every_step or np.any(np.abs(outputs - t_next) <= 1e-9 * step):
+            record(t_next, state)
+    return trajectory()
