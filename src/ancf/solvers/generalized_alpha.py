@@ -103,6 +103,12 @@ class _Stepper:
         self.x_scale = 1.0 + extent
         self.Ma = np.empty(n)
 
+    def energies(self, q, v) -> tuple[float, float, float]:
+        """Kinetic, strain, and potential energy of gravity and the constant loads."""
+        self.Ma[:] = 0.0
+        self.system.add_mass_times(v, self.Ma)
+        return 0.5 * (v @ self.Ma), self.system.strain_energy(q), -(self.F_ext @ q)
+
     def initial_state(self):
         """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
         s, n = self.system, self.n
@@ -133,7 +139,7 @@ class _Stepper:
         v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
         lam_hat = lam / scale
         R, data = self.R, self.data
-        dq_norm = np.inf
+        dq_norm = r_min = np.inf
         for it in range(nw.max_iterations + 1):
             R[:] = 0.0
             R[:n] -= self.F_ext
@@ -156,6 +162,9 @@ class _Stepper:
                 return q1, v1, a1, aa1, lam_hat * scale, it, r
             if it == nw.max_iterations:
                 break
+            r_min = min(r_min, r)
+            if r > 1e6 * r_min:
+                raise _Failure("Newton diverges", r, int(np.argmax(np.abs(R))))
             if fresh:
                 try:
                     self.solver.factor(data)
@@ -191,16 +200,19 @@ def solve_dynamic(
     integrator: GeneralizedAlpha | None = None,
     newton: Newton | None = None,
     output_times=None,
-    max_step_halvings: int = 20,
+    max_step_halvings: int = 30,
+    energy_growth: float = 1e-3,
     linear_solver: str = "auto",
     progress=None,
 ) -> Trajectory:
     """Integrate from rest in the undeformed state to t_end with steps of `step`.
 
     output_times: instants to record (hit exactly); None records every step (and t = 0).
-    A step whose Newton iteration fails is halved, up to max_step_halvings times in a row;
-    if it still fails, SolverError is raised, its `trajectory` attribute holding every output
-    instant computed so far. progress(t) is called after every step if given.
+    A step is halved and retried when Newton fails, or when it would raise the total energy by
+    more than `energy_growth` times the energy scale (|T| + |U| + |V|): generalized-alpha does not
+    create energy, so such a step has converged to a spurious solution. After max_step_halvings
+    halvings in a row SolverError is raised; its `trajectory` holds every output instant so far.
+    progress(t) is called after every step if given.
     """
     integrator = integrator or GeneralizedAlpha()
     newton = newton or Newton()
@@ -210,78 +222,55 @@ def solve_dynamic(
     outputs = np.array([] if output_times is None else sorted(output_times), dtype=float)
     if outputs.size and (outputs[0] < 0 or outputs[-1] > t_end * (1 + 1e-12)):
         raise ValueError(f"output instants must lie in [0, t_end = {t_end}], got {list(outputs)}")
-    grid = _time_grid(t_end, step, outputs)
     stepper = _Stepper(system, integrator, newton, linear_solver)
     steps = StepRecord()
     records: list[tuple] = []
-    M = system.csr(system.mass_data)[: system.n, : system.n]
-    F_ext = system.external_force
+    n_halvings = 0
 
     def record(t, state):
         q, v, a, _, lam = state
-        C = slope_constraint_values(system.cmap, q)
-        records.append(
-            (
-                t,
-                q.copy(),
-                v.copy(),
-                a.copy(),
-                lam.copy(),
-                0.5 * v @ (M @ v),
-                system.strain_energy(q),
-                -F_ext @ q,
-                np.abs(C).max(initial=0.0),
-            )
-        )
+        T, U, V = stepper.energies(q, v)
+        C = np.abs(slope_constraint_values(system.cmap, q)).max(initial=0.0)
+        records.append((t, q.copy(), v.copy(), a.copy(), lam.copy(), T, U, V, C))
 
     def trajectory(completed=True, message=""):
-        cols = list(zip(*records)) if records else [[]] * 9
-        arr = [np.array(c) for c in cols]
+        cols = [np.array(c) for c in zip(*records)] if records else [np.zeros(0)] * 9
+        t, q, v, a, lam, T, U, V, C = cols
         return Trajectory(
-            system,
-            arr[0],
-            arr[1],
-            arr[2],
-            arr[3],
-            arr[4].reshape(len(records), system.m),
-            arr[5],
-            arr[6],
-            arr[7],
-            arr[8],
-            steps,
-            n_halvings,
-            stepper.n_factorizations,
-            completed,
-            message,
-        )
+            system, t, q, v, a, lam.reshape(len(records), system.m), T, U, V, C,
+            steps, n_halvings, stepper.n_factorizations, completed, message,
+        )  # fmt: skip
 
     state = stepper.initial_state()
+    energy = sum(stepper.energies(state[0], state[1]))
     t = 0.0
-    n_halvings = 0
     if record_every_step or np.any(np.abs(outputs) <= 1e-12):
         record(0.0, state)
-    for t_next in grid:
+    for t_next in _time_grid(t_end, step, outputs):
         h = t_next - t
         depth = 0
         while t < t_next - 1e-12 * t_next:
             h = min(h, t_next - t)
             try:
                 *new, its, r = stepper.step(*state, h)
+                T, U, V = stepper.energies(new[0], new[1])
+                if T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V)):
+                    raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
             except _Failure as fail:
-                if depth >= max_step_halvings:
-                    message = (
-                        f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
-                        f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
-                        f"{system.describe(fail.worst)}. Output up to t = {t:.6g} s is kept."
-                    )
-                    err = SolverError(message)
-                    err.trajectory = trajectory(False, message)
-                    raise err from None
-                h /= 2.0
-                depth += 1
-                n_halvings += 1
-                continue
-            state = tuple(new)
+                if depth < max_step_halvings:
+                    h /= 2.0
+                    depth += 1
+                    n_halvings += 1
+                    continue
+                message = (
+                    f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
+                    f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
+                    f"{system.describe(fail.worst)}. Output up to t = {t:.6g} s is kept."
+                )
+                err = SolverError(message)
+                err.trajectory = trajectory(False, message)
+                raise err from None
+            state, energy = tuple(new), T + U + V
             t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
             steps.t.append(t)
             steps.h.append(h)

@@ -1,0 +1,375 @@
+"""Model files: a TOML description of a structure and its analysis, read into a ready System.
+
+The format is documented in docs/model-file.md. Every problem in a file raises one ModelError
+that names the file, the key path (``members[1].elements``, counted from 0) and the problem;
+the checks of the model itself are those of ancf.model and ancf.System, wrapped with the path.
+"""
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from ancf.elements import cable2d
+from ancf.errors import ModelError
+from ancf.model import Material, Section, Structure
+from ancf.solvers.generalized_alpha import GeneralizedAlpha, Newton
+from ancf.system import System
+
+_REQUIRED = object()
+
+
+@dataclass(frozen=True)
+class StaticAnalysis:
+    """Statics by Newton's method, the loads applied in `load_steps` equal increments."""
+
+    load_steps: int = 10
+    rtol: float = 1e-10
+    max_iterations: int = 30
+
+    kind = "static"
+
+
+@dataclass(frozen=True)
+class DynamicAnalysis:
+    """Generalized-alpha from rest to t_end; output_times None records every step (and t = 0)."""
+
+    t_end: float
+    step: float
+    integrator: GeneralizedAlpha
+    newton: Newton
+    output_times: tuple[float, ...] | None
+
+    kind = "dynamic"
+
+    def until(self, t_end: float) -> "DynamicAnalysis":
+        """The same analysis stopped at t_end: later output instants are dropped and t_end is added."""
+        times = self.output_times
+        if times is not None:
+            times = tuple(t for t in times if t < t_end * (1 - 1e-12)) + (t_end,)
+        return replace(self, t_end=t_end, output_times=times)
+
+
+@dataclass(frozen=True)
+class Model:
+    """A model file read and checked: the structure, its System and the analysis to run."""
+
+    path: Path
+    source: str
+    name: str
+    description: str
+    structure: Structure
+    system: System
+    analysis: StaticAnalysis | DynamicAnalysis
+
+
+class _Table:
+    """A TOML table being read: allow() refuses unknown keys, the getters check types and know the key path."""
+
+    def __init__(self, data: dict, path: str, file: Path):
+        self.data, self.path, self.file = data, path, file
+
+    def key_path(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def error(self, key: str | None, problem) -> ModelError:
+        where = self.path if key is None else self.key_path(key)
+        return ModelError(f"{self.file}: {where}: {problem}" if where else f"{self.file}: {problem}")
+
+    def allow(self, *keys: str) -> None:
+        """Refuse any key but these, suggesting the nearest allowed one."""
+        for key in self.data:
+            if key not in keys:
+                close = difflib.get_close_matches(key, keys, n=1)
+                hint = f"did you mean {close[0]!r}?" if close else f"allowed keys are {', '.join(keys)}"
+                raise self.error(key, f"unknown key; {hint}")
+
+    def get(self, key: str, kind, default=None):
+        """The value of key converted by `kind`, or default (_REQUIRED: the key must be there)."""
+        if key not in self.data:
+            if default is _REQUIRED:
+                raise self.error(key, "missing required key")
+            return default
+        try:
+            return kind(self.data[key])
+        except _Invalid as err:
+            raise self.error(key, err) from None
+
+    def table(self, key: str) -> "_Table":
+        """The sub-table at key (empty if absent)."""
+        value = self.data.get(key, {})
+        if not isinstance(value, dict):
+            raise self.error(key, f"must be a table [{self.key_path(key)}], got {_describe(value)}")
+        return _Table(value, self.key_path(key), self.file)
+
+    def tables(self, key: str, required: bool = False) -> list["_Table"]:
+        """The array of tables at key ([[key]] entries), each with its indexed path."""
+        value = self.data.get(key, [])
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(key, f"must be an array of tables [[{self.key_path(key)}]], got {_describe(value)}")
+        if required and not value:
+            raise self.error(key, f"missing: add at least one [[{self.key_path(key)}]] entry")
+        return [_Table(v, f"{self.key_path(key)}[{i}]", self.file) for i, v in enumerate(value)]
+
+
+class _Invalid(Exception):
+    """A value of the wrong type or out of range (the message says which)."""
+
+
+def _describe(value) -> str:
+    kinds = {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array"}
+    kind = kinds.get(type(value), "a table" if isinstance(value, dict) else type(value).__name__)
+    return f"{kind} ({value!r})" if not isinstance(value, dict) else kind
+
+
+def _string(value) -> str:
+    if not isinstance(value, str):
+        raise _Invalid(f"must be a string, got {_describe(value)}")
+    return value
+
+
+def _name(value) -> str:
+    value = _string(value)
+    if not value.strip() or "/" in value:
+        raise _Invalid(f"must be a non-empty name without '/', got {value!r}")
+    return value
+
+
+def _number(value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _Invalid(f"must be a number, got {_describe(value)}")
+    return float(value)
+
+
+def _positive(value) -> float:
+    value = _number(value)
+    if not (math.isfinite(value) and value > 0):
+        raise _Invalid(f"must be positive and finite, got {value!r}")
+    return value
+
+
+def _integer(value) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _Invalid(f"must be an integer, got {_describe(value)}")
+    return value
+
+
+def _count(value) -> int:
+    value = _integer(value)
+    if value < 1:
+        raise _Invalid(f"must be at least 1, got {value}")
+    return value
+
+
+def _pair(value) -> tuple[float, float]:
+    if not isinstance(value, list) or len(value) != 2:
+        raise _Invalid(f"must be a pair of numbers [x, y], got {_describe(value)}")
+    x, y = (_number(v) for v in value)
+    return (x, y)
+
+
+def _numbers(value) -> list[float]:
+    if not isinstance(value, list):
+        raise _Invalid(f"must be an array of numbers, got {_describe(value)}")
+    return [_number(v) for v in value]
+
+
+def _strings(value) -> list[str]:
+    if not isinstance(value, list):
+        raise _Invalid(f"must be an array of strings, got {_describe(value)}")
+    return [_string(v) for v in value]
+
+
+def _one_of(*choices):
+    def check(value):
+        value = _string(value)
+        if value not in choices:
+            raise _Invalid(f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}")
+        return value
+
+    return check
+
+
+def _named(tables: list[_Table], read) -> dict[str, object]:
+    """Read every table with read(table) -> object, keyed by its unique `name`."""
+    out: dict[str, object] = {}
+    for t in tables:
+        name = t.get("name", _name, _REQUIRED)
+        if name in out:
+            raise t.error("name", f"{name!r} is used twice")
+        try:
+            out[name] = read(t)
+        except ModelError as err:
+            if str(err).startswith(str(t.file)):
+                raise
+            raise t.error(None, err) from None
+        t.finish()
+    return out
+
+
+def _material(t: _Table) -> Material:
+    return Material(E=t.get("E", _number, _REQUIRED), density=t.get("density", _number, _REQUIRED))
+
+
+def _section(t: _Table) -> Section:
+    width, height = t.get("width", _number), t.get("height", _number)
+    A, I = t.get("A", _number), t.get("I", _number)  # noqa: E741
+    if width is not None and height is not None and A is None and I is None:
+        return Section.rectangle(width, height)
+    if A is not None and I is not None and width is None and height is None:
+        return Section(A, I)
+    raise t.error(None, "give either width and height (a rectangle) or A and I")
+
+
+def _member_end(t: _Table, start: tuple[float, float]) -> tuple[float, float]:
+    """The end point: `end`, or `length` and `angle` (degrees from +x, counter-clockwise)."""
+    end = t.get("end", _pair)
+    length, angle = t.get("length", _number), t.get("angle", _number)
+    if end is not None and length is None and angle is None:
+        return end
+    if end is None and length is not None and angle is not None:
+        a = math.radians(angle)
+        return (start[0] + length * math.cos(a), start[1] + length * math.sin(a))
+    raise t.error(None, "give either end = [x, y] or both length and angle")
+
+
+def _wrapped(t: _Table, key: str | None, call):
+    """call(), its ModelError or ValueError raised again with the file and key path."""
+    try:
+        return call()
+    except (ModelError, ValueError) as err:
+        raise t.error(key, err) from None
+
+
+def _structure(root: _Table, joint_method: str) -> Structure:
+    """Materials, sections, members, joints, supports and loads into a Structure."""
+    materials = _named(root.tables("materials", required=True), _material)
+    sections = _named(root.tables("sections", required=True), _section)
+    structure = Structure(joint_method=joint_method)
+    for t in root.tables("members", required=True):
+        name = t.get("name", _name, _REQUIRED)
+        start = t.get("start", _pair, _REQUIRED)
+        end = _member_end(t, start)
+        refs = {}
+        for key, table in (("section", sections), ("material", materials)):
+            ref = t.get(key, _string, _REQUIRED)
+            if ref not in table:
+                raise t.error(key, f"no {key} called {ref!r}; {key}s are {', '.join(map(repr, table))}")
+            refs[key] = table[ref]
+        elements = t.get("elements", _integer, _REQUIRED)
+        t.finish()
+        _wrapped(t, None, lambda: structure.add_member(name, start, end, elements=elements, **refs))
+    for t in root.tables("joints"):
+        point, method = t.get("point", _pair, _REQUIRED), t.get("method", _string, _REQUIRED)
+        members = t.get("members", _strings)
+        t.finish()
+        _wrapped(t, None, lambda: structure.add_joint(point, method, members))
+    for t in root.tables("supports"):
+        point, kind = t.get("point", _pair, _REQUIRED), t.get("kind", _string, _REQUIRED)
+        t.finish()
+        _wrapped(t, None, lambda: structure.add_support(point, kind))
+    loads = root.table("loads")
+    gravity = loads.get("gravity", _pair)
+    if gravity is not None:
+        _wrapped(loads, "gravity", lambda: structure.set_gravity(gravity))
+    for t in loads.tables("point"):
+        point, force = t.get("point", _pair, _REQUIRED), t.get("force", _pair, _REQUIRED)
+        t.finish()
+        _wrapped(t, None, lambda: structure.add_point_load(point, force))
+    for t in loads.tables("distributed"):
+        member, force = t.get("member", _string, _REQUIRED), t.get("force_per_length", _pair, _REQUIRED)
+        _wrapped(t, "member", lambda: structure.member(member))
+        t.finish()
+        _wrapped(t, None, lambda: structure.add_distributed_load(member, force))
+    loads.finish()
+    return structure
+
+
+def _culprit(structure: Structure, integration: str) -> str:
+    """Key path of the first joint, support or point load that makes System() fail ('' if none)."""
+    partial = replace(structure, joints=[], supports=[], point_loads=[])
+    for attr, path in (("joints", "joints"), ("supports", "supports"), ("point_loads", "loads.point")):
+        items = getattr(structure, attr)
+        for i in range(len(items)):
+            partial = replace(partial, **{attr: items[: i + 1]})
+            try:
+                System(partial, integration)
+            except ModelError:
+                return f"{path}[{i}]"
+    return ""
+
+
+def _system(root: _Table, structure: Structure, integration: str) -> System:
+    try:
+        return System(structure, integration)
+    except ModelError as err:
+        raise _Table({}, _culprit(structure, integration), root.file).error(None, err) from None
+
+
+def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis:
+    kind = t.get("type", _one_of("static", "dynamic"), "static")
+    if kind == "static":
+        defaults = StaticAnalysis()
+        analysis = StaticAnalysis(
+            load_steps=t.get("load_steps", _count, defaults.load_steps),
+            rtol=t.get("rtol", _positive, defaults.rtol),
+            max_iterations=t.get("max_iterations", _count, defaults.max_iterations),
+        )
+        t.finish()
+        return analysis
+    t_end = t.get("t_end", _positive, _REQUIRED)
+    step = t.get("step", _positive, _REQUIRED)
+    if step > t_end:
+        raise t.error("step", f"the time step {step} is longer than t_end = {t_end}")
+    rho_inf = t.get("rho_inf", _number, GeneralizedAlpha.rho_inf)
+    integrator = _wrapped(t, "rho_inf", lambda: GeneralizedAlpha(rho_inf=rho_inf))
+    defaults = Newton()
+    newton = Newton(
+        rtol=t.get("newton_rtol", _positive, defaults.rtol),
+        xtol=t.get("newton_xtol", _positive, defaults.xtol),
+        max_iterations=t.get("max_iterations", _count, defaults.max_iterations),
+    )
+    times = t.get("output_times", _numbers)
+    every = t.get("output_every", _positive)
+    t.finish()
+    if times is not None and every is not None:
+        raise t.error("output_every", "give output_times or output_every, not both")
+    if every is not None:
+        times = [k * every for k in range(int(math.floor(t_end / every * (1 + 1e-12))) + 1)]
+    if times is not None:
+        if not times:
+            raise t.error("output_times", "is empty; leave it out to record every step")
+        for i, ti in enumerate(times):
+            if not 0.0 <= ti <= t_end * (1 + 1e-12):
+                raise t.error(f"output_times[{i}]", f"the instant {ti} is outside [0, t_end = {t_end}]")
+            if i and ti <= times[i - 1]:
+                raise t.error(f"output_times[{i}]", f"instants must increase, but {ti} follows {times[i - 1]}")
+        times = tuple(times)
+    return DynamicAnalysis(t_end, step, integrator, newton, times)
+
+
+def read_model(path) -> Model:
+    """Read, check and build the model file at path; any problem raises one ModelError."""
+    path = Path(path)
+    try:
+        source = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise ModelError(f"{path}: cannot read the model file ({getattr(err, 'strerror', None) or err})") from None
+    try:
+        data = tomllib.loads(source)
+    except tomllib.TOMLDecodeError as err:
+        raise ModelError(f"{path}: not valid TOML: {err}") from None
+    root = _Table(data, "", path)
+    model = root.table("model")
+    name = model.get("name", _string, path.stem)
+    description = model.get("description", _string, "")
+    integration = model.get("integration", _one_of(*cable2d.INTEGRATIONS), "lobatto")
+    joint_method = model.get("joint_method", _string, Structure.joint_method)
+    model.finish()
+    structure = _wrapped(model, "joint_method", lambda: Structure(joint_method=joint_method))
+    structure = _structure(root, structure.joint_method)
+    analysis = _analysis(root.table("analysis"))
+    root.finish()
+    system = _system(root, structure, integration)
+    return Model(path, source, name, description, structure, system, analysis)

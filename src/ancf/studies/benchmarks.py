@@ -1,0 +1,41 @@
+"""The two benchmark structures of the reference study (PHYSICS.md section 3)."""
+
+import math
+
+from ancf.model import Structure
+
+GRAVITY = (0.0, -9.81)
+
+STEPPED = dict(L1=0.9, L2=0.9, width=0.0325, H1=0.008, density=2766.0, E=6.895e9, t_end=2.5, t_report=0.6)
+FOLDED = dict(L1=0.25, L2=0.25, width=0.02, height=0.02, density=7000.0, E=0.1e9, t_end=0.6, t_report=0.1)
+
+
+def stepped_beam(method: str, H2: float, elements: int) -> Structure:
+    """Two collinear members along +x from A at the origin, pinned at A, falling under gravity."""
+    p = STEPPED
+    s = Structure(joint_method=method)
+    B, C = (p["L1"], 0.0), (p["L1"] + p["L2"], 0.0)
+    s.add_member(
+        "AB", (0.0, 0.0), B, elements=elements, width=p["width"], height=p["H1"], E=p["E"], density=p["density"]
+    )
+    s.add_member("BC", B, C, elements=elements, width=p["width"], height=H2, E=p["E"], density=p["density"])
+    s.add_support((0.0, 0.0), "pinned")
+    s.set_gravity(GRAVITY)
+    return s
+
+
+def folded_beam(method: str, elements: int, angle_deg: float = -90.0, H2: float | None = None) -> Structure:
+    """AB along +x from A, BC at `angle_deg` from AB's direction (counter-clockwise), pinned at A."""
+    p = FOLDED
+    s = Structure(joint_method=method)
+    B = (p["L1"], 0.0)
+    a = math.radians(angle_deg)
+    C = (B[0] + p["L2"] * math.cos(a), B[1] + p["L2"] * math.sin(a))
+    h2 = p["height"] if H2 is None else H2
+    s.add_member(
+        "AB", (0.0, 0.0), B, elements=elements, width=p["width"], height=p["height"], E=p["E"], density=p["density"]
+    )
+    s.add_member("BC", B, C, elements=elements, width=p["width"], height=h2, E=p["E"], density=p["density"])
+    s.add_support((0.0, 0.0), "pinned")
+    s.set_gravity(GRAVITY)
+    return s
