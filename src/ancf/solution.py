@@ -33,7 +33,7 @@ class Trajectory:
     potential: np.ndarray  # of gravity and the constant applied loads
     constraint_residual: np.ndarray  # max |C| at each instant
     steps: StepRecord
-    n_step_reductions: int  # steps that had to be halved (counted once per halving)
+    reductions: list[tuple[float, float, str]]  # every halving: (time, step that failed, why)
     n_factorizations: int
     completed: bool = True
     message: str = ""
@@ -45,6 +45,11 @@ class Trajectory:
     @property
     def n_steps(self) -> int:
         return len(self.steps.t)
+
+    @property
+    def n_step_reductions(self) -> int:
+        """How many times a step had to be halved."""
+        return len(self.reductions)
 
     @property
     def n_iterations(self) -> int:

@@ -225,7 +225,7 @@ def solve_dynamic(
     stepper = _Stepper(system, integrator, newton, linear_solver)
     steps = StepRecord()
     records: list[tuple] = []
-    n_halvings = 0
+    reductions: list[tuple[float, float, str]] = []
 
     def record(t, state):
         q, v, a, _, lam = state
@@ -238,7 +238,7 @@ def solve_dynamic(
         t, q, v, a, lam, T, U, V, C = cols
         return Trajectory(
             system, t, q, v, a, lam.reshape(len(records), system.m), T, U, V, C,
-            steps, n_halvings, stepper.n_factorizations, completed, message,
+            steps, reductions, stepper.n_factorizations, completed, message,
         )  # fmt: skip
 
     state = stepper.initial_state()
@@ -258,9 +258,9 @@ def solve_dynamic(
                     raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
             except _Failure as fail:
                 if depth < max_step_halvings:
+                    reductions.append((t, h, fail.why))
                     h /= 2.0
                     depth += 1
-                    n_halvings += 1
                     continue
                 message = (
                     f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "

@@ -1,0 +1,126 @@
+"""Generalized-alpha against independent truth: order, energy, constraints, a rigid pendulum."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import ancf
+from ancf.studies.benchmarks import stepped_beam
+
+
+def soft_l_structure(method="constraint", E=2e7, section=0.02):
+    """An L-shaped structure pinned at A, falling and swinging, with a constrained joint."""
+    s = ancf.Structure(joint_method=method)
+    kw = dict(width=section, height=section, E=E, density=1000.0)
+    s.add_member("AB", (0, 0), (0.5, 0), elements=2, **kw)
+    s.add_member("BC", (0.5, 0), (0.5, -0.4), elements=2, **kw)
+    s.add_support((0, 0), "pinned")
+    s.set_gravity((0, -9.81))
+    return ancf.System(s)
+
+
+@pytest.mark.parametrize("rho_inf", [0.6, 1.0])
+def test_order_of_accuracy_is_two_for_positions(rho_inf):
+    # so stiff that the elastic modes, unresolved by the larger steps, are barely excited:
+    # the error is that of the smooth, constrained swing
+    system = soft_l_structure(E=2e13, section=0.03)
+    t_end = 0.3
+    steps = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
+    q = []
+    for h in steps:
+        tr = ancf.solve_dynamic(system, t_end, h, ancf.GeneralizedAlpha(rho_inf), output_times=[t_end])
+        assert tr.n_step_reductions == 0
+        q.append(tr.q[-1])
+    # differences of successive solutions shrink like h^p
+    diffs = [np.abs(a - b).max() for a, b in zip(q, q[1:])]
+    slope = np.polyfit(np.log(steps[:-1]), np.log(diffs), 1)[0]
+    assert abs(slope - 2.0) < 0.15, (slope, diffs)
+    assert ancf.GeneralizedAlpha.order == 2
+
+
+def falling_stepped_beam(rho_inf, h, t_end, elements=8):
+    system = ancf.System(stepped_beam("constraint", 0.004, elements))
+    return ancf.solve_dynamic(system, t_end, h, ancf.GeneralizedAlpha(rho_inf))
+
+
+def test_energy_is_conserved_without_numerical_damping():
+    tr = falling_stepped_beam(1.0, 1e-3, 0.5)
+    scale = np.abs(tr.potential).max()
+    assert scale > 1.0  # it really falls: joules of potential energy turn into motion
+    assert np.abs(tr.total_energy - tr.total_energy[0]).max() < 1e-4 * scale
+    assert tr.n_step_reductions == 0
+
+
+def test_energy_never_grows_with_numerical_damping():
+    tr = falling_stepped_beam(0.8, 1e-2, 2.5)
+    scale = np.abs(tr.potential).max()
+    E = tr.total_energy
+    assert tr.n_step_reductions == 0  # the energy safeguard of the step control did not intervene
+    assert E.max() <= E[0] + 1e-9 * scale
+    assert E[-1] < E[0] - 1e-6 * scale  # and some is dissipated (2e-5 of the scale here)
+
+
+def test_constraint_residual_stays_below_the_newton_tolerance():
+    newton = ancf.Newton(xtol=1e-11)
+    system = ancf.System(stepped_beam("constraint", 0.002, 8))
+    tr = ancf.solve_dynamic(system, 1.0, 1e-2, newton=newton)
+    assert system.m == 1
+    assert tr.constraint_residual.max() <= newton.xtol
+    assert np.all(np.array(tr.steps.iterations) >= 1)
+
+
+def test_output_instants_are_hit_exactly():
+    system = soft_l_structure()
+    tr = ancf.solve_dynamic(system, 0.1, 0.03, output_times=[0.01, 0.05, 0.1])
+    assert np.array_equal(tr.t, [0.01, 0.05, 0.1])
+    assert tr.index(0.05) == 1
+    with pytest.raises(ValueError, match="output instants must lie in"):
+        ancf.solve_dynamic(system, 0.1, 0.03, output_times=[0.2])
+
+
+def test_consistent_initial_acceleration_is_free_fall_at_the_start():
+    system = soft_l_structure()
+    tr = ancf.solve_dynamic(system, 0.01, 0.01)
+    a0 = system.cmap.expand_rate(tr.a[0])
+    # a structure pinned at one end and at rest starts with free fall at the far end: its
+    # acceleration is about -g there at t = 0 and the pinned end does not move
+    assert abs(a0[-1, 1] + 9.81) < 1.0
+    assert np.allclose(a0[0, :2], 0.0)
+
+
+def rigid_l_pendulum_tip(times, L1, L2):
+    """Tip of a rigid L (arms L1 along +x, then L2 along -y, uniform line density), pinned at A."""
+    # centre of mass and inertia about A per unit mass density (line density cancels)
+    m1, m2 = L1, L2
+    c = (m1 * np.array([L1 / 2, 0]) + m2 * np.array([L1, -L2 / 2])) / (m1 + m2)
+    inertia = m1 * L1**2 / 3 + m2 * (L1**2 + L2**2 / 3)
+    g = 9.81
+
+    def rhs(t, y):
+        phi, w = y
+        cx = np.cos(phi) * c[0] - np.sin(phi) * c[1]
+        return [w, -(m1 + m2) * g * cx / inertia]
+
+    sol = solve_ivp(rhs, (0, times[-1]), [0.0, 0.0], t_eval=times, rtol=1e-12, atol=1e-12)
+    tip0 = np.array([L1, -L2])
+    return np.array(
+        [[np.cos(p) * tip0[0] - np.sin(p) * tip0[1], np.sin(p) * tip0[0] + np.cos(p) * tip0[1]] for p in sol.y[0]]
+    )
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_very_stiff_l_structure_swings_like_a_rigid_pendulum(method):
+    L1, L2 = 0.5, 0.3
+    s = ancf.Structure(joint_method=method)
+    kw = dict(width=0.03, height=0.03, E=2e13, density=7800.0)
+    s.add_member("AB", (0, 0), (L1, 0), elements=2, **kw)
+    s.add_member("BC", (L1, 0), (L1, -L2), elements=2, **kw)
+    s.add_support((0, 0), "pinned")
+    s.set_gravity((0, -9.81))
+    system = ancf.System(s)
+    times = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
+    tr = ancf.solve_dynamic(system, 1.0, 1e-3, ancf.GeneralizedAlpha(0.9), output_times=times)
+    tips = np.array([system.cmap.expand(q)[-1, :2] for q in tr.q])
+    exact = rigid_l_pendulum_tip(times, L1, L2)
+    assert np.abs(tips - exact).max() < 1e-3 * (L1 + L2)
+    assert np.ptp(exact[:, 1]) > 0.2  # a large swing, not a small wiggle
