@@ -40,7 +40,7 @@ class JointSide:
     moment: float
     force_axial: float  # N from the joint's force balance, tension positive
     force_strain: float  # N / EA
-    force: tuple[float, float]  # force of the end element on the joint's position rows
+    force: tuple[float, float]  # f_j = Q_int + M a - Q_ext of the end element, position rows at the joint
 
 
 def member_values(system: System, q: np.ndarray, member: str, s) -> SectionValues:
