@@ -30,6 +30,15 @@ class StaticAnalysis:
 
     kind = "static"
 
+    def settings(self) -> dict:
+        """The settings under their model-file keys."""
+        return {
+            "type": self.kind,
+            "load_steps": self.load_steps,
+            "rtol": self.rtol,
+            "max_iterations": self.max_iterations,
+        }
+
 
 @dataclass(frozen=True)
 class DynamicAnalysis:
@@ -42,6 +51,19 @@ class DynamicAnalysis:
     output_times: tuple[float, ...] | None
 
     kind = "dynamic"
+
+    def settings(self) -> dict:
+        """The settings under their model-file keys (output_times None: every step)."""
+        return {
+            "type": self.kind,
+            "t_end": self.t_end,
+            "step": self.step,
+            "rho_inf": self.integrator.rho_inf,
+            "newton_rtol": self.newton.rtol,
+            "newton_xtol": self.newton.xtol,
+            "max_iterations": self.newton.max_iterations,
+            "output_times": None if self.output_times is None else list(self.output_times),
+        }
 
     def until(self, t_end: float) -> "DynamicAnalysis":
         """The same analysis stopped at t_end: later output instants are dropped and t_end is added."""
@@ -191,34 +213,40 @@ def _one_of(*choices):
     return check
 
 
+def _wrapped(t: _Table, key: str | None, call, *args, **kwargs):
+    """call(*args, **kwargs) (ancf.model or a solver setting); its ModelError or ValueError gets the key path."""
+    try:
+        return call(*args, **kwargs)
+    except (ModelError, ValueError) as err:
+        raise t.error(key, err) from None
+
+
 def _named(tables: list[_Table], read) -> dict[str, object]:
     """Read every table with read(table) -> object, keyed by its unique `name`."""
     out: dict[str, object] = {}
     for t in tables:
+        obj = read(t)
         name = t.get("name", _name, _REQUIRED)
         if name in out:
             raise t.error("name", f"{name!r} is used twice")
-        try:
-            out[name] = read(t)
-        except ModelError as err:
-            if str(err).startswith(str(t.file)):
-                raise
-            raise t.error(None, err) from None
-        t.finish()
+        out[name] = obj
     return out
 
 
 def _material(t: _Table) -> Material:
-    return Material(E=t.get("E", _number, _REQUIRED), density=t.get("density", _number, _REQUIRED))
+    t.allow("name", "E", "density")
+    E, density = t.get("E", _number, _REQUIRED), t.get("density", _number, _REQUIRED)
+    return _wrapped(t, None, Material, E=E, density=density)
 
 
 def _section(t: _Table) -> Section:
+    t.allow("name", "width", "height", "A", "I")
     width, height = t.get("width", _number), t.get("height", _number)
     A, I = t.get("A", _number), t.get("I", _number)  # noqa: E741
     if width is not None and height is not None and A is None and I is None:
-        return Section.rectangle(width, height)
+        return _wrapped(t, None, Section.rectangle, width, height)
     if A is not None and I is not None and width is None and height is None:
-        return Section(A, I)
+        return _wrapped(t, None, Section, A, I)
     raise t.error(None, "give either width and height (a rectangle) or A and I")
 
 
@@ -234,55 +262,53 @@ def _member_end(t: _Table, start: tuple[float, float]) -> tuple[float, float]:
     raise t.error(None, "give either end = [x, y] or both length and angle")
 
 
-def _wrapped(t: _Table, key: str | None, call):
-    """call(), its ModelError or ValueError raised again with the file and key path."""
-    try:
-        return call()
-    except (ModelError, ValueError) as err:
-        raise t.error(key, err) from None
+def _add_member(structure: Structure, t: _Table, sections: dict, materials: dict) -> None:
+    t.allow("name", "start", "end", "length", "angle", "section", "material", "elements")
+    name = t.get("name", _name, _REQUIRED)
+    start = t.get("start", _pair, _REQUIRED)
+    end = _member_end(t, start)
+    refs = {}
+    for key, table in (("section", sections), ("material", materials)):
+        ref = t.get(key, _string, _REQUIRED)
+        if ref not in table:
+            raise t.error(key, f"no {key} called {ref!r}; the {key}s are {', '.join(map(repr, table))}")
+        refs[key] = table[ref]
+    elements = t.get("elements", _integer, _REQUIRED)
+    _wrapped(t, None, structure.add_member, name, start, end, elements=elements, **refs)
 
 
-def _structure(root: _Table, joint_method: str) -> Structure:
-    """Materials, sections, members, joints, supports and loads into a Structure."""
-    materials = _named(root.tables("materials", required=True), _material)
-    sections = _named(root.tables("sections", required=True), _section)
-    structure = Structure(joint_method=joint_method)
-    for t in root.tables("members", required=True):
-        name = t.get("name", _name, _REQUIRED)
-        start = t.get("start", _pair, _REQUIRED)
-        end = _member_end(t, start)
-        refs = {}
-        for key, table in (("section", sections), ("material", materials)):
-            ref = t.get(key, _string, _REQUIRED)
-            if ref not in table:
-                raise t.error(key, f"no {key} called {ref!r}; {key}s are {', '.join(map(repr, table))}")
-            refs[key] = table[ref]
-        elements = t.get("elements", _integer, _REQUIRED)
-        t.finish()
-        _wrapped(t, None, lambda: structure.add_member(name, start, end, elements=elements, **refs))
-    for t in root.tables("joints"):
-        point, method = t.get("point", _pair, _REQUIRED), t.get("method", _string, _REQUIRED)
-        members = t.get("members", _strings)
-        t.finish()
-        _wrapped(t, None, lambda: structure.add_joint(point, method, members))
-    for t in root.tables("supports"):
-        point, kind = t.get("point", _pair, _REQUIRED), t.get("kind", _string, _REQUIRED)
-        t.finish()
-        _wrapped(t, None, lambda: structure.add_support(point, kind))
-    loads = root.table("loads")
+def _add_loads(structure: Structure, loads: _Table) -> None:
+    loads.allow("gravity", "point", "distributed")
     gravity = loads.get("gravity", _pair)
     if gravity is not None:
-        _wrapped(loads, "gravity", lambda: structure.set_gravity(gravity))
+        _wrapped(loads, "gravity", structure.set_gravity, gravity)
     for t in loads.tables("point"):
+        t.allow("point", "force")
         point, force = t.get("point", _pair, _REQUIRED), t.get("force", _pair, _REQUIRED)
-        t.finish()
-        _wrapped(t, None, lambda: structure.add_point_load(point, force))
+        _wrapped(t, None, structure.add_point_load, point, force)
     for t in loads.tables("distributed"):
+        t.allow("member", "force_per_length")
         member, force = t.get("member", _string, _REQUIRED), t.get("force_per_length", _pair, _REQUIRED)
-        _wrapped(t, "member", lambda: structure.member(member))
-        t.finish()
-        _wrapped(t, None, lambda: structure.add_distributed_load(member, force))
-    loads.finish()
+        _wrapped(t, "member", structure.member, member)
+        _wrapped(t, None, structure.add_distributed_load, member, force)
+
+
+def _fill(structure: Structure, root: _Table) -> Structure:
+    """Materials, sections, members, joints, supports and loads into the structure."""
+    materials = _named(root.tables("materials", required=True), _material)
+    sections = _named(root.tables("sections", required=True), _section)
+    for t in root.tables("members", required=True):
+        _add_member(structure, t, sections, materials)
+    for t in root.tables("joints"):
+        t.allow("point", "method", "members")
+        point, method = t.get("point", _pair, _REQUIRED), t.get("method", _string, _REQUIRED)
+        members = t.get("members", _strings)
+        _wrapped(t, None, structure.add_joint, point, method, members)
+    for t in root.tables("supports"):
+        t.allow("point", "kind")
+        point, kind = t.get("point", _pair, _REQUIRED), t.get("kind", _string, _REQUIRED)
+        _wrapped(t, None, structure.add_support, point, kind)
+    _add_loads(structure, root.table("loads"))
     return structure
 
 
@@ -300,53 +326,65 @@ def _culprit(structure: Structure, integration: str) -> str:
     return ""
 
 
-def _system(root: _Table, structure: Structure, integration: str) -> System:
+def _system(file: Path, structure: Structure, integration: str) -> System:
+    """The System; a ModelError from building it is given the key path of the item that caused it."""
     try:
         return System(structure, integration)
     except ModelError as err:
-        raise _Table({}, _culprit(structure, integration), root.file).error(None, err) from None
+        raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
+
+
+def _output_times(t: _Table, t_end: float) -> tuple[float, ...] | None:
+    times, every = t.get("output_times", _numbers), t.get("output_every", _positive)
+    if times is not None and every is not None:
+        raise t.error("output_every", "give output_times or output_every, not both")
+    if every is not None:
+        return tuple(k * every for k in range(int(math.floor(t_end / every * (1 + 1e-12))) + 1))
+    if times is None:
+        return None
+    if not times:
+        raise t.error("output_times", "is empty; leave it out to record every step")
+    for i, ti in enumerate(times):
+        if not 0.0 <= ti <= t_end * (1 + 1e-12):
+            raise t.error(f"output_times[{i}]", f"the instant {ti} is outside [0, t_end = {t_end}]")
+        if i and ti <= times[i - 1]:
+            raise t.error(f"output_times[{i}]", f"instants must increase, but {ti} follows {times[i - 1]}")
+    return tuple(times)
 
 
 def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis:
     kind = t.get("type", _one_of("static", "dynamic"), "static")
     if kind == "static":
-        defaults = StaticAnalysis()
-        analysis = StaticAnalysis(
-            load_steps=t.get("load_steps", _count, defaults.load_steps),
-            rtol=t.get("rtol", _positive, defaults.rtol),
-            max_iterations=t.get("max_iterations", _count, defaults.max_iterations),
+        t.allow("type", "load_steps", "rtol", "max_iterations")
+        d = StaticAnalysis()
+        return StaticAnalysis(
+            load_steps=t.get("load_steps", _count, d.load_steps),
+            rtol=t.get("rtol", _positive, d.rtol),
+            max_iterations=t.get("max_iterations", _count, d.max_iterations),
         )
-        t.finish()
-        return analysis
-    t_end = t.get("t_end", _positive, _REQUIRED)
-    step = t.get("step", _positive, _REQUIRED)
+    t.allow(
+        "type",
+        "t_end",
+        "step",
+        "rho_inf",
+        "newton_rtol",
+        "newton_xtol",
+        "max_iterations",
+        "output_times",
+        "output_every",
+    )
+    t_end, step = t.get("t_end", _positive, _REQUIRED), t.get("step", _positive, _REQUIRED)
     if step > t_end:
         raise t.error("step", f"the time step {step} is longer than t_end = {t_end}")
     rho_inf = t.get("rho_inf", _number, GeneralizedAlpha.rho_inf)
-    integrator = _wrapped(t, "rho_inf", lambda: GeneralizedAlpha(rho_inf=rho_inf))
-    defaults = Newton()
+    d = Newton()
     newton = Newton(
-        rtol=t.get("newton_rtol", _positive, defaults.rtol),
-        xtol=t.get("newton_xtol", _positive, defaults.xtol),
-        max_iterations=t.get("max_iterations", _count, defaults.max_iterations),
+        rtol=t.get("newton_rtol", _positive, d.rtol),
+        xtol=t.get("newton_xtol", _positive, d.xtol),
+        max_iterations=t.get("max_iterations", _count, d.max_iterations),
     )
-    times = t.get("output_times", _numbers)
-    every = t.get("output_every", _positive)
-    t.finish()
-    if times is not None and every is not None:
-        raise t.error("output_every", "give output_times or output_every, not both")
-    if every is not None:
-        times = [k * every for k in range(int(math.floor(t_end / every * (1 + 1e-12))) + 1)]
-    if times is not None:
-        if not times:
-            raise t.error("output_times", "is empty; leave it out to record every step")
-        for i, ti in enumerate(times):
-            if not 0.0 <= ti <= t_end * (1 + 1e-12):
-                raise t.error(f"output_times[{i}]", f"the instant {ti} is outside [0, t_end = {t_end}]")
-            if i and ti <= times[i - 1]:
-                raise t.error(f"output_times[{i}]", f"instants must increase, but {ti} follows {times[i - 1]}")
-        times = tuple(times)
-    return DynamicAnalysis(t_end, step, integrator, newton, times)
+    integrator = _wrapped(t, "rho_inf", GeneralizedAlpha, rho_inf=rho_inf)
+    return DynamicAnalysis(t_end, step, integrator, newton, _output_times(t, t_end))
 
 
 def read_model(path) -> Model:
@@ -361,15 +399,14 @@ def read_model(path) -> Model:
     except tomllib.TOMLDecodeError as err:
         raise ModelError(f"{path}: not valid TOML: {err}") from None
     root = _Table(data, "", path)
+    root.allow("model", "materials", "sections", "members", "joints", "supports", "loads", "analysis")
     model = root.table("model")
+    model.allow("name", "description", "integration", "joint_method")
     name = model.get("name", _string, path.stem)
     description = model.get("description", _string, "")
     integration = model.get("integration", _one_of(*cable2d.INTEGRATIONS), "lobatto")
     joint_method = model.get("joint_method", _string, Structure.joint_method)
-    model.finish()
-    structure = _wrapped(model, "joint_method", lambda: Structure(joint_method=joint_method))
-    structure = _structure(root, structure.joint_method)
+    structure = _fill(_wrapped(model, "joint_method", Structure, joint_method=joint_method), root)
     analysis = _analysis(root.table("analysis"))
-    root.finish()
-    system = _system(root, structure, integration)
+    system = _system(path, structure, integration)
     return Model(path, source, name, description, structure, system, analysis)
