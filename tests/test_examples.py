@@ -1,0 +1,82 @@
+"""Every example model file runs through `ancf run`, and its results say what physics says."""
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+from frame_theory import displacement
+
+from ancf.cli import main
+from ancf.io import read_model
+
+EXAMPLES = sorted((Path(__file__).resolve().parents[1] / "examples").glob("*.toml"))
+
+
+def run(path: Path, out: Path) -> dict:
+    assert main(["run", str(path), "--out", str(out), "--quiet"]) == 0
+    return json.loads((out / "summary.json").read_text())
+
+
+def sides(summary: dict, i: int) -> dict:
+    """Joint sides at output instant i by (member, end)."""
+    return {(d["member"], d["end"]): d for d in summary["outputs"][i]["joint_sides"]}
+
+
+def test_there_are_examples():
+    assert {p.name for p in EXAMPLES} >= {"stepped_beam.toml", "folded_beam.toml", "l_frame.toml"}
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.stem)
+def test_every_example_runs_and_reports_every_joint_side(path, tmp_path):
+    model = read_model(path)
+    summary = run(path, tmp_path / "out")
+    expected = [1.0] if model.analysis.kind == "static" else list(model.analysis.output_times)
+    assert [o["time"] for o in summary["outputs"]] == pytest.approx(expected, abs=1e-12)
+    ends = [(model.structure.members[e.member].name, e.at_start) for j in model.system.cmap.joints for e in j.ends]
+    for output in summary["outputs"]:
+        reported = [(d["member"], d["end"] == "start") for d in output["joint_sides"]]
+        assert reported == ends
+        assert all(np.isfinite([d["strain"], d["force_strain"]]).all() for d in output["joint_sides"])
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        assert f["time"].shape == (len(expected),) and np.all(np.isfinite(f["q"][:]))
+
+
+def test_stepped_beam_method_c_strain_jumps_by_h1_over_h2(tmp_path):
+    path = next(p for p in EXAMPLES if p.stem == "stepped_beam")
+    model = read_model(path)
+    assert model.system.cmap.joints[0].method == "constraint"
+    H1, H2 = (model.structure.member(n).section for n in ("AB", "BC"))
+    area_ratio = H1.A / H2.A  # = H1/H2 = 2 for equal widths
+    summary = run(path, tmp_path / "out")
+    for i in range(len(summary["outputs"])):
+        s = sides(summary, i)
+        left, right = s["AB", "end"], s["BC", "start"]
+        assert right["force_strain"] / left["force_strain"] == pytest.approx(area_ratio, rel=0.01)
+        assert right["strain"] / left["strain"] == pytest.approx(area_ratio, rel=0.02)
+
+
+def test_folded_beam_method_c_gives_different_strains_on_the_two_sides(tmp_path):
+    path = next(p for p in EXAMPLES if p.stem == "folded_beam")
+    summary = run(path, tmp_path / "out")
+    for i in range(len(summary["outputs"])):
+        s = sides(summary, i)
+        left, right = s["AB", "end"], s["BC", "start"]
+        assert abs(left["strain"] - right["strain"]) > 0.2 * max(abs(left["strain"]), abs(right["strain"]))
+        for side in (left, right):  # method C: the slope length and the force balance agree
+            assert side["strain"] == pytest.approx(side["force_strain"], rel=0.02)
+
+
+def test_l_frame_tip_displacement_is_that_of_linear_frame_theory(tmp_path):
+    path = next(p for p in EXAMPLES if p.stem == "l_frame")
+    structure = read_model(path).structure
+    theory = [dict(start=m.start, end=m.end, EA=m.EA, EI=m.EI) for m in structure.members]
+    loads = [(load.point, load.force) for load in structure.point_loads]
+    tip = structure.point_loads[0].point
+    run(path, tmp_path / "out")
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        u = f["members/beam/position"][0, -1] - f["members/beam/reference_position"][-1]
+    exact = np.array([displacement(theory, loads, tip, d) for d in ((1, 0), (0, 1))])
+    assert np.abs(exact).min() > 0.05 * np.abs(exact).max()  # both components matter
+    assert np.abs(u - exact).max() < 2e-3 * np.abs(exact).max()
