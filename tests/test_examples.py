@@ -60,6 +60,8 @@ def test_stepped_beam_method_c_strain_jumps_by_h1_over_h2(tmp_path):
 def test_folded_beam_method_c_gives_different_strains_on_the_two_sides(tmp_path):
     path = next(p for p in EXAMPLES if p.stem == "folded_beam")
     summary = run(path, tmp_path / "out")
+    assert main(["plot", str(tmp_path / "out" / "results.h5"), "--out", str(tmp_path / "figs")]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == ["energy.png", "shape.png", "strain.png"]
     for i in range(len(summary["outputs"])):
         s = sides(summary, i)
         left, right = s["AB", "end"], s["BC", "start"]

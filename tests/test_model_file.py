@@ -161,6 +161,7 @@ def test_the_example_in_the_documentation_is_valid(tmp_path):
         ((('name = "thin"', 'name = "thick"'),), "sections[1].name", "'thick' is used twice"),
         ((("A = 1.0e-4", "width = 0.01"),), "sections[1]", "give either width and height .* or A and I"),
         ((("length = 0.5", "end = [1.0, 0.5]\nlength = 0.5"),), "members[1]", "give either end"),
+        ((("length = 0.5", "length = -0.5"),), "members[1].length", "must be positive"),
         # consistency, found when the structure is built
         ((('members = ["AB", "BC"]', 'members = ["AB", "CD"]'),), "joints[0]", "no member called 'CD'"),
         ((("point = [1.0, 0.0]\nmethod", "point = [0.5, 0.5]\nmethod"),), "joints[0]", "does not end there"),

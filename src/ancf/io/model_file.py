@@ -10,6 +10,7 @@ import math
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import ClassVar
 
 from ancf.elements import cable2d
 from ancf.errors import ModelError
@@ -28,7 +29,7 @@ class StaticAnalysis:
     rtol: float = 1e-10
     max_iterations: int = 30
 
-    kind = "static"
+    kind: ClassVar[str] = "static"
 
     def settings(self) -> dict:
         """The settings under their model-file keys."""
@@ -50,7 +51,7 @@ class DynamicAnalysis:
     newton: Newton
     output_times: tuple[float, ...] | None
 
-    kind = "dynamic"
+    kind: ClassVar[str] = "dynamic"
 
     def settings(self) -> dict:
         """The settings under their model-file keys (output_times None: every step)."""
@@ -253,7 +254,7 @@ def _section(t: _Table) -> Section:
 def _member_end(t: _Table, start: tuple[float, float]) -> tuple[float, float]:
     """The end point: `end`, or `length` and `angle` (degrees from +x, counter-clockwise)."""
     end = t.get("end", _pair)
-    length, angle = t.get("length", _number), t.get("angle", _number)
+    length, angle = t.get("length", _positive), t.get("angle", _number)
     if end is not None and length is None and angle is None:
         return end
     if end is None and length is not None and angle is not None:
