@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 paper: $(STAMP)
-	$(BIN)/python examples/stepped_beam_static.py --out results/paper
+	$(BIN)/python -m ancf.studies.paper2019 --out results/paper
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests examples benchmarks
