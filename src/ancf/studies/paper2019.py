@@ -42,16 +42,18 @@ STEP = 0.01
 COLUMNS = (
     "problem,method,integration,recovery,H2,elements_per_member,t,strain_left,strain_right,ratio,"
     "joint_angle,step,t_end,newton_iterations,steps,step_reductions,wall_time_s,energy_error,completed,"
-    "reference_strain_left,reference_strain_right,deviation_left,deviation_right,reference_spread"
+    "reference_strain_left,reference_strain_right,deviation_left,deviation_right,reference_uncertainty"
 ).split(",")
 
 # Converged references: method C, Lobatto, force-balance strain; the step is halved from STEP
 # until two successive halvings change both joint strains by less than REFERENCE_TOL
 # (relative), then the mesh, the method and the integration are checked at the final step.
 REFERENCE_TOL = 0.01
+# The ladder goes at least down to an eighth of the lowest axial period (PHYSICS.md section 3:
+# about 4.6 ms and 8 ms): the two changes must come from steps that resolve the axial vibration.
 REFERENCE = dict(
-    straight=dict(elements=32, check_elements=64, max_halvings=8),  # h down to 3.9e-5 s
-    folded=dict(elements=32, check_elements=64, max_halvings=12),  # h down to 2.4e-6 s
+    straight=dict(elements=32, check_elements=64, max_halvings=8, max_first_step=0.0046 / 8),  # h >= 3.9e-5 s
+    folded=dict(elements=32, check_elements=64, max_halvings=12, max_first_step=0.008 / 8),  # h >= 2.4e-6 s
 )
 
 SHORT = {"transformation": "T", "constraint": "C"}
@@ -158,11 +160,10 @@ def run_case(case: Case) -> RunResult:
     wall = time.perf_counter() - start
     nan2 = (math.nan, math.nan)
     strain = {"kinematic": nan2, "force": nan2}
-    try:
+    i = None
+    if traj.t.size and abs(traj.t[-1] - t_rep) <= 1e-9 * t_rep or traj.t.size and traj.t[-1] > t_rep:
         i = traj.index(t_rep)
         strain["kinematic"], strain["force"] = _sides_at_B(traj, i)
-    except KeyError:
-        i = None
     E = traj.total_energy
     scale = np.max(np.abs(traj.kinetic) + np.abs(traj.strain) + np.abs(traj.potential), initial=0.0)
     energy_error = float(np.max(np.abs(E - E[0])) / scale) if E.size and scale > 0 else math.nan
@@ -223,8 +224,21 @@ class Reference:
     converged: bool
     spread: float  # largest relative change of either side over the last two halvings
     ladder: list  # [(h, left, right, kin_left, kin_right, steps, reductions, wall)]
-    checks: dict = field(default_factory=dict)  # name -> (left, right, wall, completed)
+    checks: dict = field(default_factory=dict)  # name -> (left, right, kin left, kin right, wall, completed, halv.)
     wall_time_s: float = 0.0
+    failures: list = field(default_factory=list)
+    kinematic_left: float = math.nan  # method C's kinematic strains at the reference step
+    kinematic_right: float = math.nan
+
+    @property
+    def uncertainty(self) -> float:
+        """The larger of the ladder's spread and the mesh checks' differences (method C, Lobatto)."""
+        u = [self.spread]
+        for name, (fl, fr, *_rest) in self.checks.items():
+            if name.startswith("C lobatto"):
+                u += [_rel(fl, self.strain_left), _rel(fr, self.strain_right)]
+        u = [x for x in u if math.isfinite(x)]
+        return max(u) if u else math.nan
 
 
 def _rel(a: float, b: float) -> float:
@@ -246,22 +260,37 @@ def converge_reference(key: tuple, tol: float = REFERENCE_TOL) -> Reference:
         details=False,
     )
     base = replace(base, t_end=base.t_report)  # nothing after the report instant matters
-    ladder, changes = [], []
+    ladder, changes, failures = [], [], []
     converged = False
     for k in range(cfg["max_halvings"] + 1):
         r = run_case(replace(base, step=STEP / 2**k))
         (fl, fr), (kl, kr) = r.strain["force"], r.strain["kinematic"]
         ladder.append((r.case.step, fl, fr, kl, kr, r.steps, r.step_reductions, r.wall_time_s))
+        if not r.completed:
+            failures.append(f"h = {r.case.step:.3g} s: {r.message}")
         if len(ladder) > 1:
             _, pl, pr, *_ = ladder[-2]
             changes.append(max(_rel(fl, pl), _rel(fr, pr)))
-        if len(changes) >= 2 and max(changes[-2:]) < tol:
+        resolved = r.case.step * 2 <= cfg["max_first_step"]  # the previous level resolved it too
+        if resolved and len(changes) >= 2 and max(changes[-2:]) < tol:
             converged = True
             break
-    h, fl, fr, *_ = ladder[-1]
+    good = [row for row in ladder if math.isfinite(row[1]) and math.isfinite(row[2])]
+    h, fl, fr, kl, kr, *_ = good[-1] if good else ladder[-1]
     spread = max(changes[-2:]) if len(changes) >= 2 else math.inf
     return Reference(
-        key, fl, fr, h, cfg["elements"], converged, spread, ladder, wall_time_s=time.perf_counter() - start
+        key,
+        fl,
+        fr,
+        h,
+        cfg["elements"],
+        converged,
+        spread,
+        ladder,
+        wall_time_s=time.perf_counter() - start,
+        failures=failures,
+        kinematic_left=kl,
+        kinematic_right=kr,
     )
 
 
@@ -415,7 +444,7 @@ def run_paper(
             state = "converged" if ref.converged else "NOT converged"
             bar(
                 f"reference {ref.key[0]} {ref.key[1]:g}: {state} at h={h:.3g} (spread {100 * ref.spread:.2f} %)"
-                f"  {ref.wall_time_s:6.2f} s"
+                f"  {ref.wall_time_s:6.2f} s" + (f"  {len(ref.failures)} FAILED runs" if ref.failures else "")
             )
 
         # the folded ladders are the longest: start them first
@@ -476,7 +505,7 @@ def csv_rows(results: list[RunResult], references: dict) -> list[dict]:
                 reference_strain_right=ref.strain_right if ref else None,
                 deviation_left=(left - ref.strain_left) / ref.strain_left if ref else None,
                 deviation_right=(right - ref.strain_right) / ref.strain_right if ref else None,
-                reference_spread=ref.spread if ref else None,
+                reference_uncertainty=ref.uncertainty if ref else None,
             )
             rows.append(row)
     return rows
@@ -687,37 +716,176 @@ def findings(run: PaperRun) -> list[str]:
                     f"{100 * _max_abs(pairs):.2f} %."
                 )
     if run.references:
-        for problem in ("straight", "folded"):
-            for rec, meth in (("force", None), ("kinematic", "constraint"), ("kinematic", "transformation")):
-                sel = [
-                    r
-                    for r in rows
-                    if r["problem"] == problem and r["recovery"] == rec and (meth is None or r["method"] == meth)
-                ]
-                sel = [r for r in sel if r["deviation_left"] is not None]
-                if not sel:
-                    continue
-                dev = _max_abs([r["deviation_left"] for r in sel] + [r["deviation_right"] for r in sel])
-                what = (
-                    "force-balance strains (both methods)"
-                    if meth is None
-                    else f"method {SHORT[meth]}'s kinematic strains"
-                )
-                out.append(
-                    f"{problem.capitalize()} beam: the h = {STEP} s {what} deviate from the converged references "
-                    f"by up to {100 * dev:.1f} %."
-                )
-        for key, ref in run.references.items():
-            h001 = ref.ladder[0]
-            dl, dr = _rel(h001[1], ref.strain_left), _rel(h001[2], ref.strain_right)
-            name = f"straight beam, H2 = {key[1]:g}" if key[0] == "straight" else f"folded beam, angle {key[1]:+g}°"
-            out.append(
-                f"{name.capitalize()}: at the reference's own mesh ({ref.elements} elements per member, method C) "
-                f"the step h = {STEP} s alone is off by {100 * dl:.1f} % (left) and {100 * dr:.1f} % (right), so "
-                "most of the coarse runs' deviation from the reference is the time step (the numerically damped, "
-                "unresolved axial vibration), not the mesh."
-            )
+        out += _deviation_findings(run, rows)
     return out
+
+
+def _row_dev(r) -> float:
+    """The larger relative deviation of a row's two sides from the reference."""
+    return max(abs(r["deviation_left"]), abs(r["deviation_right"]))
+
+
+def _where(r) -> str:
+    par = f"H2 = {r['H2']:g}" if r["problem"] == "straight" else f"angle {r['joint_angle']:+g}°"
+    return f"{SHORT[r['method']]}, {r['integration']}, {par}, {r['elements_per_member']} el."
+
+
+def _deviation_findings(run: PaperRun, rows: list[dict]) -> list[str]:
+    """What the deviations from the converged references say, per problem, recovery and integration."""
+    out = []
+    rows = [r for r in rows if r["deviation_left"] is not None and math.isfinite(r["deviation_left"])]
+    for key, ref in run.references.items():
+        sel = [r for r in rows if (r["problem"], r["H2"] if r["problem"] == "straight" else r["joint_angle"]) == key]
+        if not sel:
+            continue
+        h001 = ref.ladder[0][1:3]
+        if not all(math.isfinite(x) for x in h001):  # the ladder's first run failed: the study's run
+            same = [
+                r
+                for r in sel
+                if r["method"] == "constraint"
+                and r["integration"] == "lobatto"
+                and r["recovery"] == "force"
+                and r["elements_per_member"] == ref.elements
+            ]
+            h001 = (same[0]["strain_left"], same[0]["strain_right"]) if same else (math.nan, math.nan)
+        e_h = max(_rel(h001[0], ref.strain_left), _rel(h001[1], ref.strain_right))
+        parts = []
+        for integ in INTEGRATIONS:
+            f = [r for r in sel if r["recovery"] == "force" and r["integration"] == integ]
+            if f:
+                lo, hi = min(map(_row_dev, f)), max(f, key=_row_dev)
+                parts.append(f"{integ} {100 * lo:.1f}–{100 * _row_dev(hi):.1f} % (worst {_where(hi)})")
+        force = [r for r in sel if r["recovery"] == "force"]
+        worst_force = max(map(_row_dev, force)) if force else math.nan
+        verdict = (
+            "so the time step accounts for most of it: the mesh and the method matter little for the force-balance "
+            "strains"
+            if e_h >= 0.5 * worst_force
+            else "so the time step is only part of it: the mesh, the integration or the step halvings of the worst "
+            "runs (which change their unresolved vibration) add the rest"
+        )
+        out.append(
+            f"{name_of(key)}: the step h = {STEP} s alone (32 elements, method C, Lobatto) is off the reference "
+            f"by {100 * e_h:.1f} %; the force-balance strains of all the h = {STEP} s runs (both methods, every "
+            f"mesh) deviate by {'; '.join(parts)}, {verdict}."
+        )
+        tk = [r for r in sel if r["recovery"] == "kinematic" and r["method"] == "transformation"]
+        ck = [r for r in sel if r["recovery"] == "kinematic" and r["method"] == "constraint"]
+        bits = []
+        if tk:
+            dl = [100 * r["deviation_left"] for r in tk]
+            dr = [100 * r["deviation_right"] for r in tk]
+            bits.append(
+                f"method T's kinematic strains are off by {min(dl):+.0f} to {max(dl):+.0f} % (left) and "
+                f"{min(dr):+.0f} to {max(dr):+.0f} % (right), without converging with the mesh"
+            )
+        for integ in INTEGRATIONS:
+            c = [r for r in ck if r["integration"] == integ]
+            if c:
+                w = max(c, key=_row_dev)
+                bits.append(f"method C's ({integ}) up to {100 * _row_dev(w):.1f} % ({_where(w)})")
+        if bits:
+            out.append(f"{name_of(key)}, kinematic recovery: " + "; ".join(bits) + ".")
+    return out
+
+
+def _signed(a: float, b: float) -> float:
+    return (a - b) / b if b != 0 else math.nan
+
+
+def _reference_section(run: PaperRun) -> list[str]:
+    refs = run.references
+    lines = [
+        "## Converged references",
+        "",
+        f"Method C, Lobatto integration, 32 elements per member, force-balance strain, each run to the report "
+        f"instant only. The step is halved from {STEP} s until two successive halvings change both joint "
+        f"strains by less than {100 * REFERENCE_TOL:g} % (relative), counting only steps of at most an eighth "
+        "of the lowest axial period (0.58 ms for the stepped beam, 1 ms for the folded beam), so that the "
+        "axial vibration is resolved. The finest step's value is the reference; *spread* is the largest change "
+        "over those two halvings. At that step the mesh (16 and 64 elements per member), the method (T, force "
+        "balance) and the integration (Gauss, force balance) are then checked; *uncertainty* is the larger of "
+        "the spread and the mesh checks' differences, and is what the deviations in the tables above should "
+        "be read against.",
+        "",
+    ]
+    body = []
+    for key, ref in refs.items():
+        body.append(
+            [
+                name_of(key),
+                _e(ref.strain_left),
+                _e(ref.strain_right),
+                _r(ref.strain_right / ref.strain_left),
+                f"{ref.step:.3g}",
+                str(ref.elements),
+                f"{100 * ref.spread:.2f} %",
+                f"{100 * ref.uncertainty:.2f} %",
+                "yes" if ref.converged else "**no**",
+                f"{ref.wall_time_s:.1f}",
+            ]
+        )
+    header = ["problem", "ε left", "ε right", "ratio", "h [s]", "n", "spread", "uncertainty"]
+    header += [f"spread < {100 * REFERENCE_TOL:g} %", "ladder wall [s]"]
+    lines += [_table(header, body), ""]
+    failures = [f"{name_of(k)}: {f}" for k, ref in refs.items() for f in ref.failures]
+    if failures:
+        lines += [
+            "**Failed reference runs** (a level that fails is left out of the comparisons): " + "; ".join(failures),
+            "",
+        ]
+    lines += ["Checks at the reference step, (check − reference) / reference, left / right:", ""]
+    names = list(next(iter(refs.values())).checks)
+    body = []
+    worst = {}
+    for key, ref in refs.items():
+        cells = [name_of(key)]
+        kin = (_signed(ref.kinematic_left, ref.strain_left), _signed(ref.kinematic_right, ref.strain_right))
+        cells.append(f"{_p(kin[0])} / {_p(kin[1])}")
+        worst.setdefault("C kinematic", []).extend(kin)
+        for c in names:
+            fl, fr, _, _, _, completed, _ = ref.checks.get(c, (math.nan,) * 5 + (False, 0))
+            d = (_signed(fl, ref.strain_left), _signed(fr, ref.strain_right))
+            worst.setdefault(c, []).extend(d)
+            cells.append(f"{_p(d[0])} / {_p(d[1])}" + ("" if completed else " (failed)"))
+        body.append(cells)
+    lines += [_table(["problem", "C kinematic"] + [f"{c} (force)" for c in names], body), ""]
+    w = {c: _max_abs(v) for c, v in worst.items()}
+    mesh = max((w[c] for c in w if c.startswith("C lobatto")), default=math.nan)
+    other = {c: w[c] for c in w if not c.startswith("C lobatto") and c != "C kinematic"}
+    lines += [
+        f"So at the converged step method C's force-balance strain changes by at most {100 * mesh:.2f} % when "
+        "the mesh is halved or doubled, "
+        + ", ".join(f"the {c} run's force-balance strain differs by at most {100 * v:.2f} %" for c, v in other.items())
+        + f", and method C's kinematic strain agrees with its force-balance strain within "
+        f"{100 * w['C kinematic']:.2f} %. Method C with the force-balance strain is a sound reference: it is "
+        f"mesh-robust to {100 * mesh:.1f} %; once the step resolves the axial waves, every recovery "
+        "and both methods agree to about that. The residual mesh dependence at tiny steps is itself "
+        "dynamics: each mesh has its own high axial modes, which the sudden start excites and which a small "
+        "step no longer damps.",
+        "",
+        "Step ladders (force-balance strains of method C, Lobatto):",
+        "",
+    ]
+    for key, ref in refs.items():
+        body = []
+        prev = None
+        for h, fl, fr, _, _, steps, red, wall in ref.ladder:
+            ch = "" if prev is None else _p(max(_rel(fl, prev[0]), _rel(fr, prev[1]))).lstrip("+")
+            body.append([f"{h:.3g}", _e(fl), _e(fr), _r(fr / fl), ch, str(steps), str(red), f"{wall:.2f}"])
+            prev = (fl, fr)
+        lines += [
+            f"*{name_of(key)}* ({ref.elements} elements per member)",
+            "",
+            _table(["h [s]", "ε left", "ε right", "ratio", "change", "steps", "halv.", "wall [s]"], body),
+            "",
+        ]
+    return lines
+
+
+def name_of(key: tuple) -> str:
+    return f"straight H2={key[1]:g}" if key[0] == "straight" else f"folded {key[1]:+g}°"
 
 
 def report_markdown(run: PaperRun, quick: bool) -> str:
@@ -810,88 +978,7 @@ def report_markdown(run: PaperRun, quick: bool) -> str:
 
     # references
     if has_ref:
-        lines += [
-            "## Converged references",
-            "",
-            f"Method C, Lobatto integration, force-balance strain, run to the report instant only. The step is "
-            f"halved from {STEP} s until two successive halvings change both joint strains by less than "
-            f"{100 * REFERENCE_TOL:g} % (relative); the finest step's value is the reference and *spread* is the "
-            "largest change over those two halvings. Then, at that step, the mesh (half and double), the method "
-            "(T, force balance) and the integration (Gauss, force balance) are checked. The time step, not the "
-            "mesh, is what limits convergence: the sudden start excites axial waves that no physical damping "
-            "removes, and the strain at one instant keeps wandering by a few tenths of a percent as each "
-            "halving resolves (and stops damping) further axial modes.",
-            "",
-        ]
-        body = []
-        for key, ref in run.references.items():
-            name = f"straight H2={key[1]:g}" if key[0] == "straight" else f"folded {key[1]:+g}°"
-            body.append(
-                [
-                    name,
-                    _e(ref.strain_left),
-                    _e(ref.strain_right),
-                    _r(ref.strain_right / ref.strain_left),
-                    f"{ref.step:.3g}",
-                    str(ref.elements),
-                    f"{100 * ref.spread:.2f} %",
-                    "yes" if ref.converged else "**no**",
-                    f"{ref.wall_time_s:.1f}",
-                ]
-            )
-        lines += [
-            _table(
-                [
-                    "problem",
-                    "ε left",
-                    "ε right",
-                    "ratio",
-                    "h [s]",
-                    "n",
-                    "spread",
-                    f"< {100 * REFERENCE_TOL:g} %",
-                    "wall [s]",
-                ],
-                body,
-            ),
-            "",
-            "Checks at the reference step (relative difference from the reference, left / right):",
-            "",
-        ]
-        body = []
-        for key, ref in run.references.items():
-            name = f"straight H2={key[1]:g}" if key[0] == "straight" else f"folded {key[1]:+g}°"
-            ck = [
-                f"{_p(_rel(ref.checks[c][0], ref.strain_left))} / {_p(_rel(ref.checks[c][1], ref.strain_right))}"
-                for c in ref.checks
-            ]
-            kin = f"{_p(_rel(ref.ladder[-1][3], ref.strain_left))} / {_p(_rel(ref.ladder[-1][4], ref.strain_right))}"
-            body.append([name, kin, *ck])
-        first = next(iter(run.references.values()))
-        lines += [
-            _table(["problem", "C kinematic"] + [f"{c} (force)" for c in first.checks], body),
-            "",
-            "(Absolute differences; the checks show that method C's force-balance strain does not depend on the "
-            "mesh, the method or the integration to within the listed differences, and that at the converged step "
-            "method C's kinematic strain agrees with it.)",
-            "",
-            "Step ladders (force-balance strains of method C, Lobatto):",
-            "",
-        ]
-        for key, ref in run.references.items():
-            name = f"straight H2={key[1]:g}" if key[0] == "straight" else f"folded {key[1]:+g}°"
-            body = []
-            prev = None
-            for h, fl, fr, _, _, steps, red, wall in ref.ladder:
-                ch = "" if prev is None else f"{100 * max(_rel(fl, prev[0]), _rel(fr, prev[1])):.2f} %"
-                body.append([f"{h:.3g}", _e(fl), _e(fr), _r(fr / fl), ch, str(steps), str(red), f"{wall:.2f}"])
-                prev = (fl, fr)
-            lines += [
-                f"*{name}* ({ref.elements} elements per member)",
-                "",
-                _table(["h [s]", "ε left", "ε right", "ratio", "change", "steps", "halv.", "wall [s]"], body),
-                "",
-            ]
+        lines += _reference_section(run)
 
     # figures
     if run.figures:

@@ -167,9 +167,13 @@ def shapes(results, out: Path, figures: list) -> None:
     panels += [("folded", a) for a in _values(_select(results, problem="folded"), "angle")]
     if not panels:
         return
-    fig, axes = plt.subplots(1, len(panels), figsize=(3.6 * len(panels), 3.6), squeeze=False)
+    ncol = min(3, len(panels))
+    nrow = -(-len(panels) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.4 * ncol, 3.6 * nrow), squeeze=False)
+    for ax in axes.ravel()[len(panels) :]:
+        ax.set_visible(False)
     cmap = plt.get_cmap("viridis")
-    for ax, (problem, par) in zip(axes[0], panels):
+    for ax, (problem, par) in zip(axes.ravel(), panels):
         n = None
         kw = dict(problem=problem) | (dict(H2=par) if problem == "straight" else dict(angle=par))
         for m, style in (("constraint", "-"), ("transformation", "--")):
@@ -199,7 +203,7 @@ def shapes(results, out: Path, figures: list) -> None:
         )
         ax.set_xlabel("x [m]")
         ax.legend(fontsize=6)
-    axes[0, 0].set_ylabel("y [m]")
+        ax.set_ylabel("y [m]")
     fig.tight_layout()
     _save(
         fig, out, "shapes.png", "Deformed shapes at a few instants (C solid, T dashed; finest mesh, Lobatto)", figures
