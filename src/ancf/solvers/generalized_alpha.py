@@ -57,11 +57,12 @@ class GeneralizedAlpha:
 
 @dataclass(frozen=True)
 class Newton:
-    """Newton settings: a step converges when all three criteria hold.
+    """Newton settings of a step.
 
-    rtol: residual norm relative to the larger of |F_ext| and |M a|; xtol: last increment
-    (max norm) relative to 1 + the structure's size, and the constraint residual |C| (slopes,
-    dimensionless); modified: reuse one factorization for all iterations of a step.
+    A step converges when the last increment (max norm) is below xtol times 1 + the structure's
+    size, the constraint residual |C| (slopes, dimensionless) below xtol, and the residual norm,
+    relative to the larger of |F_ext| and |M a|, below rtol or at its round-off floor (no longer
+    decreasing). modified: reuse one factorization for all iterations of a step.
     """
 
     rtol: float = 1e-8
@@ -139,7 +140,7 @@ class _Stepper:
         v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
         lam_hat = lam / scale
         R, data = self.R, self.data
-        dq_norm = r_min = np.inf
+        dq_norm = r_min = r_prev = np.inf
         for it in range(nw.max_iterations + 1):
             R[:] = 0.0
             R[:n] -= self.F_ext
@@ -154,12 +155,12 @@ class _Stepper:
             c = np.abs(R[n:]).max(initial=0.0) / scale
             if not (math.isfinite(r) and math.isfinite(c)):
                 raise _Failure("the residual is not finite", r, int(np.argmax(~np.isfinite(R))))
-            if (
-                it > 0
-                and c <= nw.xtol
-                and ((r <= nw.rtol and dq_norm <= nw.xtol * self.x_scale) or dq_norm <= 1e-14 * self.x_scale)
-            ):
+            # converged: small increment and constraint residual, and the residual below rtol
+            # or no longer decreasing (its round-off floor grows with stiffness and 1/h^2)
+            small = it > 0 and c <= nw.xtol and dq_norm <= nw.xtol * self.x_scale
+            if small and (r <= nw.rtol or r > 0.5 * r_prev):
                 return q1, v1, a1, aa1, lam_hat * scale, it, r
+            r_prev = r
             if it == nw.max_iterations:
                 break
             r_min = min(r_min, r)

@@ -20,7 +20,7 @@ class SingularMatrixError(ArithmeticError):
 
 def _check_pivots(diagonal: np.ndarray) -> None:
     d = np.abs(diagonal)
-    if not np.all(np.isfinite(d)) or d.min() <= 1e-14 * d.max():
+    if not np.all(np.isfinite(d)) or d.min() <= 1e-20 * d.max():
         ratio = d.min() / d.max() if np.all(np.isfinite(d)) and d.max() > 0 else float("nan")
         raise SingularMatrixError(f"pivot ratio {ratio:.1e}: the matrix is singular to working precision")
 
