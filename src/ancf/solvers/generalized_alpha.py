@@ -134,9 +134,11 @@ class _Stepper:
         beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
         gamma_p = gamma / (beta * h)
         scale = beta_p * self.m_typical + self.k_typical
-        a1 = a.copy()
-        aa1 = (a - am * aa) / (1.0 - am)
-        q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
+        # predictor q1 = q + h v: extrapolating the accelerations instead fails on fine meshes,
+        # whose consistent initial accelerations are spiky near the supports
+        aa1 = -(0.5 - beta) / beta * aa
+        a1 = ((1.0 - am) * aa1 + am * aa - af * a) / (1.0 - af)
+        q1 = q + h * v
         v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
         lam_hat = lam / scale
         R, data = self.R, self.data
