@@ -750,43 +750,45 @@ def _deviation_findings(run: PaperRun, rows: list[dict]) -> list[str]:
             ]
             h001 = (same[0]["strain_left"], same[0]["strain_right"]) if same else (math.nan, math.nan)
         e_h = max(_rel(h001[0], ref.strain_left), _rel(h001[1], ref.strain_right))
+        allow = max(0.5 * e_h, ref.uncertainty if math.isfinite(ref.uncertainty) else 0.0, 0.002)
         parts = []
         for integ in INTEGRATIONS:
             f = [r for r in sel if r["recovery"] == "force" and r["integration"] == integ]
-            if f:
-                lo, hi = min(map(_row_dev, f)), max(f, key=_row_dev)
-                parts.append(f"{integ} {100 * lo:.1f}–{100 * _row_dev(hi):.1f} % (worst {_where(hi)})")
-        force = [r for r in sel if r["recovery"] == "force"]
-        worst_force = max(map(_row_dev, force)) if force else math.nan
-        verdict = (
-            "so the time step accounts for most of it: the mesh and the method matter little for the force-balance "
-            "strains"
-            if e_h >= 0.5 * worst_force
-            else "so the time step is only part of it: the mesh, the integration or the step halvings of the worst "
-            "runs (which change their unresolved vibration) add the rest"
-        )
+            if not f:
+                continue
+            lo, hi = min(map(_row_dev, f)), max(f, key=_row_dev)
+            text = f"{integ}: {100 * lo:.1f}–{100 * _row_dev(hi):.1f} %"
+            if _row_dev(hi) - e_h <= allow:
+                text += " (consistent with the time-step error alone)"
+            else:
+                text += (
+                    f" (up to {100 * (_row_dev(hi) - e_h):.1f} points beyond the time-step error, worst "
+                    f"{_where(hi)}, {hi['step_reductions']} step halvings)"
+                )
+            parts.append(text)
         out.append(
             f"{name_of(key)}: the step h = {STEP} s alone (32 elements, method C, Lobatto) is off the reference "
-            f"by {100 * e_h:.1f} %; the force-balance strains of all the h = {STEP} s runs (both methods, every "
-            f"mesh) deviate by {'; '.join(parts)}, {verdict}."
+            f"by {100 * e_h:.1f} % (reference uncertainty {100 * ref.uncertainty:.1f} %); the force-balance "
+            f"strains of the h = {STEP} s runs (both methods, every mesh) deviate by " + "; ".join(parts) + "."
         )
-        tk = [r for r in sel if r["recovery"] == "kinematic" and r["method"] == "transformation"]
-        ck = [r for r in sel if r["recovery"] == "kinematic" and r["method"] == "constraint"]
         bits = []
-        if tk:
-            dl = [100 * r["deviation_left"] for r in tk]
-            dr = [100 * r["deviation_right"] for r in tk]
-            bits.append(
-                f"method T's kinematic strains are off by {min(dl):+.0f} to {max(dl):+.0f} % (left) and "
-                f"{min(dr):+.0f} to {max(dr):+.0f} % (right), without converging with the mesh"
-            )
-        for integ in INTEGRATIONS:
-            c = [r for r in ck if r["integration"] == integ]
-            if c:
-                w = max(c, key=_row_dev)
-                bits.append(f"method C's ({integ}) up to {100 * _row_dev(w):.1f} % ({_where(w)})")
+        for method in METHODS:
+            for integ in INTEGRATIONS:
+                k = [
+                    r
+                    for r in sel
+                    if r["recovery"] == "kinematic" and r["method"] == method and r["integration"] == integ
+                ]
+                if not k:
+                    continue
+                dl = [100 * r["deviation_left"] for r in k]
+                dr = [100 * r["deviation_right"] for r in k]
+                bits.append(
+                    f"{SHORT[method]} {integ} {min(dl):+.1f} to {max(dl):+.1f} % (left), "
+                    f"{min(dr):+.1f} to {max(dr):+.1f} % (right)"
+                )
         if bits:
-            out.append(f"{name_of(key)}, kinematic recovery: " + "; ".join(bits) + ".")
+            out.append(f"{name_of(key)}, kinematic strains against the reference: " + "; ".join(bits) + ".")
     return out
 
 
