@@ -53,11 +53,12 @@ def _reduce_matrix(k, T, node_a, node_b, kr):
 
 @njit(cache=True)
 def assemble_elastic(
-    q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, kpos, F, K_data, with_tangent, work
+    q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, kpos, identity, F, K_data, with_tangent, work
 ):
     """Add the elastic force to F (n,) and, if with_tangent, the tangent to K_data (CSR data).
 
-    work is a (4 + 24, 8) work array: element coordinates, force, kernel scratch, tangents.
+    identity[el] says the element's coordinates are reduced coordinates (no transformation).
+    work is a (22, 8) work array: element coordinates, force, kernel scratch, tangents.
     """
     e = work[0]
     f = work[1]
@@ -77,7 +78,10 @@ def assemble_elastic(
                     if d >= 0:
                         F[d] += T[node, blk, 0, j] * f[4 * a + 2 * blk] + T[node, blk, 1, j] * f[4 * a + 2 * blk + 1]
         if with_tangent:
-            _reduce_matrix(k, T, na, nb, kr)
+            if identity[el]:
+                kr[:, :] = k
+            else:
+                _reduce_matrix(k, T, na, nb, kr)
             for r in range(8):
                 for s in range(8):
                     p = kpos[el, r, s]
@@ -119,6 +123,8 @@ class Assembler:
             integration.bending.weights,
         )
         self._work = np.zeros((22, 8))
+        T = cmap.T[mesh.element_nodes].reshape(mesh.n_elements, 4, 2, 2)
+        self.identity = np.all(self.element_dofs >= 0, axis=1) & np.all(T == np.eye(2), axis=(1, 2, 3))
 
     def element_entries(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns (el, 8, 8) of the elements' matrix entries, -1 where fixed."""
@@ -150,7 +156,7 @@ class Assembler:
         with_tangent = K_data is not None
         if K_data is None:
             K_data = np.empty(0)
-        assemble_elastic(q, *self._args(), self.kpos, F, K_data, with_tangent, self._work)
+        assemble_elastic(q, *self._args(), self.kpos, self.identity, F, K_data, with_tangent, self._work)
 
     def strain_energy(self, q: np.ndarray) -> float:
         return total_elastic_energy(q, *self._args(), self._work)

@@ -5,8 +5,9 @@ combines mass, stiffness and constraint entries by adding data arrays.
 """
 
 import numpy as np
+from numba import njit
 
-from ancf.assembly import Assembler, Pattern, csr_matvec_add
+from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -19,6 +20,26 @@ from ancf.joints import (
 )
 from ancf.mesh import Mesh, build_mesh
 from ancf.model import Structure
+
+
+@njit(cache=True)
+def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
+    """R = [M a + F_int(q) - F_ext + scale C_q^T lam, scale C(q)]; data = mass_factor M + K + constraint terms.
+
+    args is System.kernel_args: every constant array of the system, for compiled solvers.
+    """
+    (F_ext, mass_data, indptr, indices, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, identity, work,
+     nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
+    n = F_ext.shape[0]
+    R[:] = 0.0
+    for i in range(n):
+        R[i] = -F_ext[i]
+    csr_matvec_add(indptr, indices, mass_data, a, R, n)
+    if with_matrix:
+        for p in range(data.shape[0]):
+            data[p] = mass_factor * mass_data[p]
+    assemble_elastic(q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, identity, R, data, with_matrix, work)
+    assemble_slope_constraints(q, lam, scale, idx, T, nj, nk, ct, st, n, R, data, jac_pos, hess_pos, with_matrix)
 
 
 class System:
@@ -54,6 +75,15 @@ class System:
         )
         self.element_loads = self._element_loads()
         self.external_force = self.assembler.reduce_vector(self.element_loads) + self._point_loads()
+        c, m, ig = self.cmap, self.mesh, self.integration
+        cons = c.constraints
+        self.kernel_args = (
+            self.external_force, self.mass_data, self.pattern.indptr, self.pattern.indices,
+            c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
+            ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
+            self.assembler.kpos, self.assembler.identity, np.zeros((22, 8)),
+            cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, self._jac_pos, self._hess_pos,
+        )  # fmt: skip
 
     @property
     def q0(self) -> np.ndarray:
@@ -98,6 +128,11 @@ class System:
                 f"the structure is not supported against rigid motion (members {groups}): "
                 "add a clamped support, or pinned supports at two different points"
             )
+
+    def evaluate(self, q, a, lam, scale: float, mass_factor: float, R: np.ndarray, data: np.ndarray | None) -> None:
+        """Residual of M a + F_int + C_q^T lam = F_ext, C = 0 into R, and Newton's matrix into data unless None."""
+        with_matrix = data is not None
+        evaluate(self.kernel_args, q, a, lam, scale, mass_factor, R, data if with_matrix else R[:0], with_matrix)
 
     def elastic(self, q: np.ndarray, F: np.ndarray, K_data: np.ndarray | None) -> None:
         """Add the elastic force to F[:n] and, unless K_data is None, the stiffness to K_data."""

@@ -146,13 +146,15 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, sc
             g[2 * n + 1] = d1[n] * a[1]
         for i in range(8):
             f[i] += wt * eps * g[i]
-        if with_tangent:
+        if with_tangent:  # upper triangle only; mirrored at the end
             for i in range(8):
-                for j in range(8):
-                    k[i, j] += wt * g[i] * g[j]
+                wg = wt * g[i]
+                for j in range(i, 8):
+                    k[i, j] += wg * g[j]
             for n in range(4):
-                for m in range(4):
-                    v = wt * eps * d1[n] * d1[m]
+                we = wt * eps * d1[n]
+                for m in range(n, 4):
+                    v = we * d1[m]
                     k[2 * n, 2 * m] += v
                     k[2 * n + 1, 2 * m + 1] += v
 
@@ -179,8 +181,9 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, sc
             f[i] += wt * kappa * g[i]
         if with_tangent:
             for i in range(8):
-                for j in range(8):
-                    k[i, j] += wt * g[i] * g[j]
+                wg = wt * g[i]
+                for j in range(i, 8):
+                    k[i, j] += wg * g[j]
             # second derivatives of kappa(a, b); d2kappa/db2 = 0
             jb0 = b[1]
             jb1 = -b[0]
@@ -195,7 +198,7 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, sc
             kab11 = -2.0 * a[1] * a[0] * inv2
             wk = wt * kappa
             for n in range(4):
-                for m in range(4):
+                for m in range(n, 4):
                     p11 = d1[n] * d1[m]
                     p12 = d1[n] * d2[m]
                     p21 = d2[n] * d1[m]
@@ -203,6 +206,10 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, sc
                     k[2 * n, 2 * m + 1] += wk * (p11 * kaa01 + p12 * kab01 + p21 * kab10)
                     k[2 * n + 1, 2 * m] += wk * (p11 * kaa01 + p12 * kab10 + p21 * kab01)
                     k[2 * n + 1, 2 * m + 1] += wk * (p11 * kaa11 + p12 * kab11 + p21 * kab11)
+    if with_tangent:
+        for i in range(1, 8):
+            for j in range(i):
+                k[i, j] = k[j, i]
 
 
 def mass_matrix(L: float, rho_A: float) -> np.ndarray:

@@ -19,12 +19,22 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from numba import njit
 
 from ancf.errors import SolverError
 from ancf.joints import constraint_dofs, slope_constraint_values
 from ancf.solution import StepRecord, Trajectory
-from ancf.solvers.linear import SingularMatrixError, SparseLU, choose_solver
-from ancf.system import System
+from ancf.solvers.linear import (
+    BandedLU,
+    SingularMatrixError,
+    SparseLU,
+    band_factor,
+    band_fill,
+    band_pivot_ratio,
+    band_solve,
+    choose_solver,
+)
+from ancf.system import System, evaluate
 
 
 @dataclass(frozen=True)
@@ -103,6 +113,7 @@ class _Stepper:
         extent = np.ptp(system.mesh.node_xy, axis=0).max()
         self.x_scale = 1.0 + extent
         self.Ma = np.empty(n)
+        self.dx = np.empty(N)
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
@@ -129,7 +140,7 @@ class _Stepper:
 
     def step(self, q, v, a, aa, lam, h):
         """One step of size h from (q, v, a, aa, lam); returns the new state, iterations, residual."""
-        s, n, g, nw = self.system, self.n, self.method, self.newton
+        s, g, nw = self.system, self.method, self.newton
         am, af, beta, gamma = g.alpha_m, g.alpha_f, g.beta, g.gamma
         beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
         gamma_p = gamma / (beta * h)
@@ -141,48 +152,134 @@ class _Stepper:
         q1 = q + h * v
         v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
         lam_hat = lam / scale
-        R, data = self.R, self.data
+        self.Ma[:] = 0.0
+        s.add_mass_times(a, self.Ma)
+        F_ref = max(np.linalg.norm(self.F_ext), np.linalg.norm(self.Ma), 1e-300)
+        coefficients = np.array([beta_p, gamma_p, 1.0 / (beta * h * h), scale, F_ref, self.x_scale])
+        settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified)
+        state = (q1, v1, a1, aa1, lam_hat)
+        if isinstance(self.solver, BandedLU):
+            b = self.solver
+            verdict, it, r, worst, factorizations = _newton_banded(
+                s.kernel_args, *state, coefficients, *settings, self.R, self.data,
+                b.B, b.kl, b.ku, b.piv, b.flat_pos, b.order, b.work, self.dx,
+            )  # fmt: skip
+        else:
+            verdict, it, r, worst, factorizations = self._newton_python(state, coefficients, settings)
+        self.n_factorizations += factorizations
+        if verdict == CONVERGED:
+            return q1, v1, a1, aa1, lam_hat * scale, it, r
+        raise _Failure(_FAILURES[verdict].format(nw.max_iterations), r, worst)
+
+    def _newton_python(self, state, coefficients, settings):
+        """Newton's loop with a sparse LU: the same verdicts as the compiled _newton_banded."""
+        q1, v1, a1, aa1, lam_hat = state
+        rtol, xtol, max_iterations, modified = settings
+        s, R, data, n = self.system, self.R, self.data, self.n
+        beta_p, scale = coefficients[0], coefficients[3]
         dq_norm = r_min = r_prev = np.inf
-        for it in range(nw.max_iterations + 1):
-            R[:] = 0.0
-            R[:n] -= self.F_ext
-            s.add_mass_times(a1, R)
-            F_ref = max(np.linalg.norm(self.F_ext), np.linalg.norm(R[:n] + self.F_ext), 1e-300)
-            fresh = not nw.modified or it == 0
-            if fresh:
-                np.multiply(s.mass_data, beta_p, out=data)
-            s.elastic(q1, R, data if fresh else None)
-            s.constraints(q1, lam_hat, scale, R, data if fresh else None)
-            r = np.linalg.norm(R[:n]) / F_ref
-            c = np.abs(R[n:]).max(initial=0.0) / scale
-            if not (math.isfinite(r) and math.isfinite(c)):
-                raise _Failure("the residual is not finite", r, int(np.argmax(~np.isfinite(R))))
-            # converged: small increment and constraint residual, and the residual below rtol
-            # or no longer decreasing (its round-off floor grows with stiffness and 1/h^2)
-            small = it > 0 and c <= nw.xtol and dq_norm <= nw.xtol * self.x_scale
-            if small and (r <= nw.rtol or r > 0.5 * r_prev):
-                return q1, v1, a1, aa1, lam_hat * scale, it, r
-            r_prev = r
-            if it == nw.max_iterations:
-                break
-            r_min = min(r_min, r)
-            if r > 1e6 * r_min:
-                raise _Failure("Newton diverges", r, int(np.argmax(np.abs(R))))
+        factorizations = 0
+        for it in range(max_iterations + 1):
+            fresh = not modified or it == 0
+            s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh else None)
+            r, c = _residual_norms(R, n, coefficients)
+            verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
+            if verdict != ITERATE:
+                return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
+            r_prev, r_min = r, min(r_min, r)
             if fresh:
                 try:
                     self.solver.factor(data)
-                except SingularMatrixError as err:
-                    raise _Failure(f"Newton's matrix is singular ({err})", r, int(np.argmax(np.abs(R)))) from None
-                self.n_factorizations += 1
-            dx = self.solver.solve(R)
-            dq = dx[:n]
-            q1 -= dq
-            a1 -= beta_p * dq
-            v1 -= gamma_p * dq
-            aa1 -= dq / (beta * h * h)
-            lam_hat -= dx[n:]
-            dq_norm = np.abs(dq).max()
-        raise _Failure(f"no convergence in {nw.max_iterations} iterations", r, int(np.argmax(np.abs(R))))
+                except SingularMatrixError:
+                    return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
+                factorizations += 1
+            dq_norm = _apply_increment(self.solver.solve(R), q1, v1, a1, aa1, lam_hat, coefficients, n)
+        raise AssertionError("unreachable: _verdict stops at max_iterations")
+
+
+ITERATE, CONVERGED, NOT_FINITE, MAX_ITERATIONS, DIVERGES, SINGULAR = range(6)
+_FAILURES = {
+    NOT_FINITE: "the residual is not finite",
+    MAX_ITERATIONS: "no convergence in {} iterations",
+    DIVERGES: "Newton diverges",
+    SINGULAR: "Newton's matrix is singular",
+}
+
+
+@njit(cache=True)
+def _residual_norms(R, n, coefficients):
+    """Residual norm relative to the reference force, and constraint residual |C| (unscaled)."""
+    r = 0.0
+    for i in range(n):
+        r += R[i] * R[i]
+    c = 0.0
+    for i in range(n, R.shape[0]):
+        c = max(c, abs(R[i]))
+    return np.sqrt(r) / coefficients[4], c / coefficients[3]
+
+
+@njit(cache=True)
+def _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, x_scale, max_iterations):
+    """What Newton does next. Converged: small increment and constraint residual, and the residual
+    below rtol or no longer decreasing (its round-off floor grows with stiffness and 1/h^2)."""
+    if not (np.isfinite(r) and np.isfinite(c)):
+        return NOT_FINITE
+    if it > 0 and c <= xtol and dq_norm <= xtol * x_scale and (r <= rtol or r > 0.5 * r_prev):
+        return CONVERGED
+    if it == max_iterations:
+        return MAX_ITERATIONS
+    if r > 1e6 * min(r_min, r):
+        return DIVERGES
+    return ITERATE
+
+
+@njit(cache=True)
+def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
+    """Subtract Newton's increment from q and lam and update v, a, aa consistently; returns max |dq|."""
+    beta_p, gamma_p, inv_bh2 = coefficients[0], coefficients[1], coefficients[2]
+    dq_norm = 0.0
+    for i in range(n):
+        d = dx[i]
+        q1[i] -= d
+        a1[i] -= beta_p * d
+        v1[i] -= gamma_p * d
+        aa1[i] -= inv_bh2 * d
+        dq_norm = max(dq_norm, abs(d))
+    for i in range(n, dx.shape[0]):
+        lam_hat[i - n] -= dx[i]
+    return dq_norm
+
+
+@njit(cache=True)
+def _newton_banded(
+    args, q1, v1, a1, aa1, lam_hat, coefficients, rtol, xtol, max_iterations, modified, R, data,
+    B, kl, ku, piv, flat_pos, order, work, dx,
+):  # fmt: skip
+    """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
+    n = q1.shape[0]
+    beta_p, scale = coefficients[0], coefficients[3]
+    dq_norm = r_min = r_prev = np.inf
+    factorizations = 0
+    for it in range(max_iterations + 1):
+        fresh = not modified or it == 0
+        evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh)
+        r, c = _residual_norms(R, n, coefficients)
+        verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
+        if verdict != ITERATE:
+            return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
+        r_prev, r_min = r, min(r_min, r)
+        if fresh:
+            band_fill(B, flat_pos, data)
+            if band_factor(B, kl, ku, piv) != 0 or not band_pivot_ratio(B, kl) > 1e-20:
+                return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
+            factorizations += 1
+        for i in range(order.shape[0]):
+            work[i] = R[order[i]]
+        band_solve(B, kl, ku, piv, work)
+        for i in range(order.shape[0]):
+            dx[order[i]] = work[i]
+        dq_norm = _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
+    return MAX_ITERATIONS, max_iterations, r_prev, 0, factorizations
 
 
 def _time_grid(t_end: float, step: float, output_times) -> np.ndarray:

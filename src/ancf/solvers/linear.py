@@ -1,7 +1,7 @@
 """Direct solves of Newton's matrix, which may be indefinite (compression, multipliers).
 
-The factorization is chosen once per system: banded LU (LAPACK gbtrf/gbtrs, called directly)
-when the unknowns can be ordered into a narrow band, as for chains of members with the
+The factorization is chosen once per system: banded LU (compiled, partial pivoting) when the
+unknowns can be ordered into a narrow band, as for chains of members with the
 multipliers placed next to the coordinates they couple; sparse LU (SuperLU) otherwise.
 """
 
@@ -9,7 +9,7 @@ import warnings
 
 import numpy as np
 import scipy.sparse.linalg as spla
-from scipy.linalg import lapack
+from numba import njit
 
 MAX_BANDWIDTH = 48
 
@@ -48,42 +48,133 @@ class SparseLU:
         return self._lu.solve(rhs)
 
 
+@njit(cache=True)
+def band_fill(B, flat_pos, data):
+    """Scatter CSR data into the row-band array B (zeroed first)."""
+    B[:, :] = 0.0
+    Bf = B.ravel()
+    for p in range(data.shape[0]):
+        Bf[flat_pos[p]] = data[p]
+
+
+@njit(cache=True)
+def band_factor(B, kl, ku, piv):
+    """LU with partial pivoting, in place, of a band matrix in row-band storage.
+
+    Row i of B holds columns i - kl .. i + kl + ku of the matrix (room for the fill-in of row
+    exchanges): A[i, j] = B[i, j - i + kl]. Returns 0, or k + 1 if the pivot of column k is zero.
+    """
+    N = B.shape[0]
+    for k in range(N):
+        last = min(N - 1, k + kl)
+        p = k
+        big = abs(B[k, kl])
+        for r in range(k + 1, last + 1):
+            v = abs(B[r, k - r + kl])
+            if v > big:
+                big, p = v, r
+        piv[k] = p
+        if big == 0.0:
+            return k + 1
+        right = min(N - 1, k + kl + ku)
+        if p != k:
+            for c in range(k, right + 1):
+                t = B[k, c - k + kl]
+                B[k, c - k + kl] = B[p, c - p + kl]
+                B[p, c - p + kl] = t
+        inv = 1.0 / B[k, kl]
+        for r in range(k + 1, last + 1):
+            lr = B[r, k - r + kl] * inv
+            B[r, k - r + kl] = lr
+            if lr != 0.0:
+                for c in range(k + 1, right + 1):
+                    B[r, c - r + kl] -= lr * B[k, c - k + kl]
+    return 0
+
+
+@njit(cache=True)
+def band_solve(B, kl, ku, piv, b):
+    """Solve in place with the factors of band_factor."""
+    N = B.shape[0]
+    for k in range(N):
+        p = piv[k]
+        if p != k:
+            t = b[k]
+            b[k] = b[p]
+            b[p] = t
+        bk = b[k]
+        if bk != 0.0:
+            for r in range(k + 1, min(N - 1, k + kl) + 1):
+                b[r] -= B[r, k - r + kl] * bk
+    for k in range(N - 1, -1, -1):
+        v = b[k]
+        for c in range(k + 1, min(N - 1, k + kl + ku) + 1):
+            v -= B[k, c - k + kl] * b[c]
+        b[k] = v / B[k, kl]
+
+
+@njit(cache=True)
+def band_pivot_ratio(B, kl):
+    """Smallest over largest |pivot| of the factors."""
+    lo, hi = np.inf, 0.0
+    for k in range(B.shape[0]):
+        v = abs(B[k, kl])
+        lo = min(lo, v)
+        hi = max(hi, v)
+    return lo / hi if hi > 0 else 0.0
+
+
+@njit(cache=True)
+def band_factor_solve(B, kl, ku, piv, flat_pos, data, order, rhs, x, work):
+    """Fill, factor and solve A x = rhs with the unknowns renumbered by order; returns the LAPACK-like info."""
+    band_fill(B, flat_pos, data)
+    info = band_factor(B, kl, ku, piv)
+    if info != 0:
+        return info
+    for i in range(order.shape[0]):
+        work[i] = rhs[order[i]]
+    band_solve(B, kl, ku, piv, work)
+    for i in range(order.shape[0]):
+        x[order[i]] = work[i]
+    return 0
+
+
 class BandedLU:
-    """LU with partial pivoting of a banded matrix, the unknowns renumbered by `order`."""
+    """LU with partial pivoting of a banded matrix (compiled), the unknowns renumbered by `order`."""
 
     name = "banded LU"
 
     def __init__(self, pattern, order: np.ndarray):
         N = pattern.N
-        self.order = order  # order[new] = old
+        self.order = order.astype(np.int64)  # order[new] = old
         self.inverse = np.argsort(order)  # inverse[old] = new
         rows = np.repeat(np.arange(N), np.diff(pattern.indptr))
         r, c = self.inverse[rows], self.inverse[pattern.indices]
         self.kl = int(max(0, (r - c).max(initial=0)))
         self.ku = int(max(0, (c - r).max(initial=0)))
-        # LAPACK band storage with kl extra rows for the pivoting: ab[kl + ku + i - j, j] = A[i, j]
-        self.ab = np.zeros((2 * self.kl + self.ku + 1, N), order="F")
-        self._flat = ((self.kl + self.ku + r - c) + c * self.ab.shape[0]).astype(np.int64)  # Fortran order
-        self._ab_flat = self.ab.reshape(-1, order="F")
-        self._lu = None
-        self._piv = None
+        width = 2 * self.kl + self.ku + 1
+        self.B = np.zeros((N, width))
+        self.flat_pos = (r * width + (c - r + self.kl)).astype(np.int64)
+        self.piv = np.zeros(N, dtype=np.int64)
+        self.work = np.zeros(N)
 
     @property
     def bandwidth(self) -> int:
         return self.kl + self.ku + 1
 
     def factor(self, data: np.ndarray) -> None:
-        self.ab[:] = 0.0
-        self._ab_flat[self._flat] = data
-        lu, piv, info = lapack.dgbtrf(self.ab, self.kl, self.ku, overwrite_ab=True)
+        band_fill(self.B, self.flat_pos, data)
+        info = band_factor(self.B, self.kl, self.ku, self.piv)
         if info != 0:
             raise SingularMatrixError(f"zero pivot at unknown {int(self.order[info - 1])}")
-        _check_pivots(lu[self.kl + self.ku])
-        self._lu, self._piv = lu, piv
+        ratio = band_pivot_ratio(self.B, self.kl)
+        if not ratio > 1e-20:
+            raise SingularMatrixError(f"pivot ratio {ratio:.1e}: the matrix is singular to working precision")
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        x, info = lapack.dgbtrs(self._lu, self.kl, self.ku, rhs[self.order], self._piv)
-        return x[self.inverse]
+        w = rhs[self.order]
+        band_solve(self.B, self.kl, self.ku, self.piv, w)
+        return w[self.inverse]
 
 
 def chain_order(n: int, constraint_dofs: np.ndarray) -> np.ndarray:
