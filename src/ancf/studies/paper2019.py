@@ -268,10 +268,14 @@ def converge_reference(key: tuple, tol: float = REFERENCE_TOL) -> Reference:
         ladder.append((r.case.step, fl, fr, kl, kr, r.steps, r.step_reductions, r.wall_time_s))
         if not r.completed:
             failures.append(f"h = {r.case.step:.3g} s: {r.message}")
-        if len(ladder) > 1:
-            _, pl, pr, *_ = ladder[-2]
+        if not (math.isfinite(fl) and math.isfinite(fr)):
+            continue  # a failed level is reported and left out of the comparisons
+        done = [row for row in ladder[:-1] if math.isfinite(row[1]) and math.isfinite(row[2])]
+        if done:
+            _, pl, pr, *_ = done[-1]
             changes.append(max(_rel(fl, pl), _rel(fr, pr)))
-        resolved = r.case.step * 2 <= cfg["max_first_step"]  # the previous level resolved it too
+        # all three levels of the last two changes must resolve the axial vibration
+        resolved = len(done) >= 2 and done[-2][0] <= cfg["max_first_step"]
         if resolved and len(changes) >= 2 and max(changes[-2:]) < tol:
             converged = True
             break
@@ -874,9 +878,11 @@ def _reference_section(run: PaperRun) -> list[str]:
         body = []
         prev = None
         for h, fl, fr, _, _, steps, red, wall in ref.ladder:
-            ch = "" if prev is None else _p(max(_rel(fl, prev[0]), _rel(fr, prev[1]))).lstrip("+")
+            ok = math.isfinite(fl) and math.isfinite(fr)
+            ch = "" if prev is None or not ok else _p(max(_rel(fl, prev[0]), _rel(fr, prev[1]))).lstrip("+")
             body.append([f"{h:.3g}", _e(fl), _e(fr), _r(fr / fl), ch, str(steps), str(red), f"{wall:.2f}"])
-            prev = (fl, fr)
+            if ok:
+                prev = (fl, fr)
         lines += [
             f"*{name_of(key)}* ({ref.elements} elements per member)",
             "",

@@ -272,7 +272,7 @@ def reference_ladders(references: dict, out: Path, figures: list) -> None:
         ax.set_xlabel("time step h [s]")
         ax.set_ylabel("relative difference from the reference")
         ax.set_title(f"method C, force balance, {side}", fontsize=9)
-        ax.set_ylim(-0.3, 0.3)
+        ax.set_ylim(-0.5, 0.5)
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=7)
     fig.tight_layout()
