@@ -162,7 +162,7 @@ class _Stepper:
             b = self.solver
             verdict, it, r, worst, factorizations = _newton_banded(
                 s.kernel_args, *state, coefficients, *settings, self.R, self.data,
-                b.B, b.kl, b.ku, b.piv, b.flat_pos, b.order, b.work, self.dx,
+                b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, b.order, b.work, self.dx,
             )  # fmt: skip
         else:
             verdict, it, r, worst, factorizations = self._newton_python(state, coefficients, settings)
@@ -253,7 +253,7 @@ def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
 @njit(cache=True)
 def _newton_banded(
     args, q1, v1, a1, aa1, lam_hat, coefficients, rtol, xtol, max_iterations, modified, R, data,
-    B, kl, ku, piv, flat_pos, order, work, dx,
+    B, kl, ku, piv, last, flat_pos, order, work, dx,
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
     n = q1.shape[0]
@@ -270,12 +270,12 @@ def _newton_banded(
         r_prev, r_min = r, min(r_min, r)
         if fresh:
             band_fill(B, flat_pos, data)
-            if band_factor(B, kl, ku, piv) != 0 or not band_pivot_ratio(B, kl) > 1e-20:
+            if band_factor(B, kl, ku, piv, last) != 0 or not band_pivot_ratio(B, kl) > 1e-20:
                 return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
             factorizations += 1
         for i in range(order.shape[0]):
             work[i] = R[order[i]]
-        band_solve(B, kl, ku, piv, work)
+        band_solve(B, kl, ku, piv, last, work)
         for i in range(order.shape[0]):
             dx[order[i]] = work[i]
         dq_norm = _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)

@@ -58,42 +58,49 @@ def band_fill(B, flat_pos, data):
 
 
 @njit(cache=True)
-def band_factor(B, kl, ku, piv):
+def band_factor(B, kl, ku, piv, last):
     """LU with partial pivoting, in place, of a band matrix in row-band storage.
 
     Row i of B holds columns i - kl .. i + kl + ku of the matrix (room for the fill-in of row
-    exchanges): A[i, j] = B[i, j - i + kl]. Returns 0, or k + 1 if the pivot of column k is zero.
+    exchanges): A[i, j] = B[i, j - i + kl]. last[i] is set to the last column of row i of U that
+    can be nonzero: row exchanges are rare, so most rows stay within i + ku and elimination skips
+    the rest. Returns 0, or k + 1 if the pivot of column k is zero.
     """
     N = B.shape[0]
+    for i in range(N):
+        last[i] = min(N - 1, i + ku)
     for k in range(N):
-        last = min(N - 1, k + kl)
+        bottom = min(N - 1, k + kl)
         p = k
         big = abs(B[k, kl])
-        for r in range(k + 1, last + 1):
+        for r in range(k + 1, bottom + 1):
             v = abs(B[r, k - r + kl])
             if v > big:
                 big, p = v, r
         piv[k] = p
         if big == 0.0:
             return k + 1
-        right = min(N - 1, k + kl + ku)
         if p != k:
+            right = max(last[k], last[p])
             for c in range(k, right + 1):
                 t = B[k, c - k + kl]
                 B[k, c - k + kl] = B[p, c - p + kl]
                 B[p, c - p + kl] = t
+            last[k] = last[p] = right
+        right = last[k]
         inv = 1.0 / B[k, kl]
-        for r in range(k + 1, last + 1):
+        for r in range(k + 1, bottom + 1):
             lr = B[r, k - r + kl] * inv
             B[r, k - r + kl] = lr
             if lr != 0.0:
                 for c in range(k + 1, right + 1):
                     B[r, c - r + kl] -= lr * B[k, c - k + kl]
+                last[r] = max(last[r], right)
     return 0
 
 
 @njit(cache=True)
-def band_solve(B, kl, ku, piv, b):
+def band_solve(B, kl, ku, piv, last, b):
     """Solve in place with the factors of band_factor."""
     N = B.shape[0]
     for k in range(N):
@@ -108,7 +115,7 @@ def band_solve(B, kl, ku, piv, b):
                 b[r] -= B[r, k - r + kl] * bk
     for k in range(N - 1, -1, -1):
         v = b[k]
-        for c in range(k + 1, min(N - 1, k + kl + ku) + 1):
+        for c in range(k + 1, last[k] + 1):
             v -= B[k, c - k + kl] * b[c]
         b[k] = v / B[k, kl]
 
@@ -122,21 +129,6 @@ def band_pivot_ratio(B, kl):
         lo = min(lo, v)
         hi = max(hi, v)
     return lo / hi if hi > 0 else 0.0
-
-
-@njit(cache=True)
-def band_factor_solve(B, kl, ku, piv, flat_pos, data, order, rhs, x, work):
-    """Fill, factor and solve A x = rhs with the unknowns renumbered by order; returns the LAPACK-like info."""
-    band_fill(B, flat_pos, data)
-    info = band_factor(B, kl, ku, piv)
-    if info != 0:
-        return info
-    for i in range(order.shape[0]):
-        work[i] = rhs[order[i]]
-    band_solve(B, kl, ku, piv, work)
-    for i in range(order.shape[0]):
-        x[order[i]] = work[i]
-    return 0
 
 
 class BandedLU:
@@ -156,6 +148,7 @@ class BandedLU:
         self.B = np.zeros((N, width))
         self.flat_pos = (r * width + (c - r + self.kl)).astype(np.int64)
         self.piv = np.zeros(N, dtype=np.int64)
+        self.last = np.zeros(N, dtype=np.int64)
         self.work = np.zeros(N)
 
     @property
@@ -164,7 +157,7 @@ class BandedLU:
 
     def factor(self, data: np.ndarray) -> None:
         band_fill(self.B, self.flat_pos, data)
-        info = band_factor(self.B, self.kl, self.ku, self.piv)
+        info = band_factor(self.B, self.kl, self.ku, self.piv, self.last)
         if info != 0:
             raise SingularMatrixError(f"zero pivot at unknown {int(self.order[info - 1])}")
         ratio = band_pivot_ratio(self.B, self.kl)
@@ -173,7 +166,7 @@ class BandedLU:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         w = rhs[self.order]
-        band_solve(self.B, self.kl, self.ku, self.piv, w)
+        band_solve(self.B, self.kl, self.ku, self.piv, self.last, w)
         return w[self.inverse]
 
 
