@@ -124,3 +124,32 @@ def test_very_stiff_l_structure_swings_like_a_rigid_pendulum(method):
     exact = rigid_l_pendulum_tip(times, L1, L2)
     assert np.abs(tips - exact).max() < 1e-3 * (L1 + L2)
     assert np.ptp(exact[:, 1]) > 0.2  # a large swing, not a small wiggle
+
+
+def test_adaptive_steps_meet_the_tolerance_with_fewer_steps():
+    L1, L2 = 0.5, 0.3
+    s = ancf.Structure(joint_method="constraint")
+    kw = dict(width=0.03, height=0.03, E=2e13, density=7800.0)
+    s.add_member("AB", (0, 0), (L1, 0), elements=2, **kw)
+    s.add_member("BC", (L1, 0), (L1, -L2), elements=2, **kw)
+    s.add_support((0, 0), "pinned")
+    s.set_gravity((0, -9.81))
+    system = ancf.System(s)
+    times = np.array([0.25, 0.5, 0.75, 1.0])
+    exact = rigid_l_pendulum_tip(times, L1, L2)
+
+    def tip_error(tr):
+        tips = np.array([system.cmap.expand(q)[-1, :2] for q in tr.q])
+        return np.abs(tips - exact).max()
+
+    errors, steps = [], []
+    for tol in (1e-5, 1e-6):
+        tr = ancf.solve_dynamic(system, 1.0, 1e-3, step_control=ancf.StepControl(tol), output_times=times)
+        assert np.array_equal(tr.t, times)  # output instants hit exactly
+        errors.append(tip_error(tr))
+        steps.append(tr.n_steps)
+    fixed = ancf.solve_dynamic(system, 1.0, 1e-3, output_times=times)
+    assert errors[1] < errors[0]  # a tighter tolerance is more accurate
+    assert errors[0] < 2e-3 * (L1 + L2)
+    assert steps[0] < fixed.n_steps / 2  # and the loose one needs far fewer steps than h = 1e-3
+    assert steps[0] < steps[1]

@@ -4,7 +4,7 @@ from ancf.errors import ModelError, SolverError
 from ancf.model import Material, Section, Structure
 from ancf.post import JointSide, SectionValues, along_member, joint_sides, member_values
 from ancf.solution import Trajectory
-from ancf.solvers.generalized_alpha import GeneralizedAlpha, Newton, solve_dynamic
+from ancf.solvers.generalized_alpha import GeneralizedAlpha, Newton, StepControl, solve_dynamic
 from ancf.solvers.modal import Modes, linear_modes
 from ancf.solvers.static import StaticSolution, solve_static
 from ancf.system import System
@@ -22,6 +22,7 @@ __all__ = [
     "SectionValues",
     "SolverError",
     "StaticSolution",
+    "StepControl",
     "Structure",
     "System",
     "Trajectory",

@@ -85,6 +85,27 @@ class Newton:
             raise ValueError(f"Newton tolerances must be positive and max_iterations >= 1, got {self}")
 
 
+@dataclass(frozen=True)
+class StepControl:
+    """Adaptive steps from the local error estimate h^2 |beta - 1/6| max|a1 - a| (Zienkiewicz & Xie).
+
+    A step whose estimate exceeds tol times (1 + the structure's size) is rejected and redone
+    smaller; accepted steps set the next one by the usual h (tol / err)^(1/3) rule, clipped to
+    [h / 5, 2 h] and to max_step.
+    """
+
+    tol: float = 1e-5
+    max_step: float = math.inf
+
+    def __post_init__(self):
+        if not (self.tol > 0 and self.max_step > 0):
+            raise ValueError(f"StepControl needs a positive tol and max_step, got {self}")
+
+    def factor(self, error_ratio: float) -> float:
+        """Next step over this one, for an error estimate of error_ratio times the tolerance."""
+        return min(2.0, max(0.2, 0.9 * error_ratio ** (-1.0 / 3.0))) if error_ratio > 0 else 2.0
+
+
 class _Failure(Exception):
     """A step did not converge: why, the relative residual, and the worst unknown."""
 
@@ -303,11 +324,13 @@ def solve_dynamic(
     max_step_halvings: int = 30,
     energy_growth: float = 1e-3,
     linear_solver: str = "auto",
+    step_control: StepControl | None = None,
     progress=None,
 ) -> Trajectory:
     """Integrate from rest in the undeformed state to t_end with steps of `step`.
 
     output_times: instants to record (hit exactly); None records every step (and t = 0).
+    step_control: adaptive steps with error control, starting from `step`; None: fixed steps.
     A step is halved and retried when Newton fails, or when it would raise the total energy by
     more than `energy_growth` times the energy scale (|T| + |U| + |V|): generalized-alpha does not
     create energy, so such a step has converged to a spurious solution. After max_step_halvings
@@ -346,8 +369,13 @@ def solve_dynamic(
     t = 0.0
     if record_every_step or np.any(np.abs(outputs) <= 1e-12):
         record(0.0, state)
-    for t_next in _time_grid(t_end, step, outputs):
-        h = t_next - t
+    adaptive = step_control is not None
+    targets = (
+        np.unique(np.concatenate([outputs[outputs > 0], [t_end]])) if adaptive else _time_grid(t_end, step, outputs)
+    )
+    h_next = step
+    for t_next in targets:
+        h = h_next if adaptive else t_next - t
         depth = 0
         while t < t_next - 1e-12 * t_next:
             h = min(h, t_next - t)
@@ -356,6 +384,15 @@ def solve_dynamic(
                 T, U, V = stepper.energies(new[0], new[1])
                 if T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V)):
                     raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
+                if adaptive:
+                    g = integrator
+                    error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
+                    ratio = error / (step_control.tol * stepper.x_scale)
+                    if ratio > 1.0:
+                        reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
+                        h *= step_control.factor(ratio)
+                        continue
+                    h_next = min(h * step_control.factor(ratio), step_control.max_step)
             except _Failure as fail:
                 if depth < max_step_halvings:
                     reductions.append((t, h, fail.why))
@@ -372,6 +409,8 @@ def solve_dynamic(
                 raise err from None
             state, energy = tuple(new), T + U + V
             t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
+            if adaptive:
+                h = h_next
             steps.t.append(t)
             steps.h.append(h)
             steps.iterations.append(its)
