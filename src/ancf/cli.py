@@ -23,6 +23,7 @@ examples:
   ancf run examples/stepped_beam.toml --out results/stepped
   ancf run examples/folded_beam.toml --out results/folded --t-end 0.1
   ancf plot results/stepped/results.h5 --out results/stepped/figures
+  ancf paper --out results/paper --quick
 
 exit codes: 0 success, 1 the solver failed, 2 bad model file or usage"""
 
@@ -188,6 +189,17 @@ def plot(args) -> int:
     return 0
 
 
+def paper(args) -> int:
+    """Reproduce the reference study: joint_strains.csv, figures and report.md in args.out."""
+    from ancf.studies.paper2019 import run_paper
+
+    run = run_paper(args.out, quick=args.quick, progress=not args.quiet, workers=args.workers)
+    failed = [r for r in run.results if not r.completed]
+    for r in failed:
+        print(f"ancf: run did not complete: {r}", file=sys.stderr)
+    return 1 if failed else 0
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ancf", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
@@ -226,6 +238,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", required=True, help="directory for the PNG files (created if needed)")
     p.add_argument("--scale", type=float, default=1.0, help="magnify displacements in the shape plot (default 1)")
     p.set_defaults(command=plot)
+    p = commands.add_parser(
+        "paper",
+        help="reproduce the reference study's two benchmark problems: CSV table, figures, report",
+        description="Run the stepped straight beam and the folded beam of the reference study (Zhang & Cheng "
+        "2019) with both joint methods and both axial integration rules, recover the joint strains both "
+        "kinematically and from the joint's force balance, converge a reference for every case, and write "
+        "joint_strains.csv, the figures and report.md to DIR (replaced only when the run has finished).",
+    )
+    p.add_argument("--out", metavar="DIR", default="results/paper", help="output directory (default results/paper)")
+    p.add_argument("--quick", action="store_true", help="skip the converged references (a few minutes)")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress display")
+    p.set_defaults(command=paper)
     return parser
 
 
