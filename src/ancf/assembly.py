@@ -199,7 +199,7 @@ class Pattern:
 
 @njit(cache=True)
 def csr_matvec_add(indptr, indices, data, x, out, rows):
-    """out[:rows] += A[:rows] @ x for the CSR matrix (indptr, indices, data)."""
+    """out[:rows] += A[:rows] @ x for the CSR matrix (indptr, indices, data); its columns index x."""
     for i in range(rows):
         v = 0.0
         for p in range(indptr[i], indptr[i + 1]):

@@ -28,13 +28,13 @@ def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
 
     args is System.kernel_args: every constant array of the system, for compiled solvers.
     """
-    (F_ext, mass_data, indptr, indices, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, identity, work,
-     nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
+    (F_ext, mass_data, m_indptr, m_indices, m_values, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos,
+     identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
     n = F_ext.shape[0]
     R[:] = 0.0
     for i in range(n):
         R[i] = -F_ext[i]
-    csr_matvec_add(indptr, indices, mass_data, a, R, n)
+    csr_matvec_add(m_indptr, m_indices, m_values, a, R, n)
     if with_matrix:
         for p in range(data.shape[0]):
             data[p] = mass_factor * mass_data[p]
@@ -75,10 +75,12 @@ class System:
         )
         self.element_loads = self._element_loads()
         self.external_force = self.assembler.reduce_vector(self.element_loads) + self._point_loads()
+        self.mass = self.pattern.csr(self.mass_data)[: self.n, : self.n]  # M alone, for products M a
+        self.mass.eliminate_zeros()
         c, m, ig = self.cmap, self.mesh, self.integration
         cons = c.constraints
         self.kernel_args = (
-            self.external_force, self.mass_data, self.pattern.indptr, self.pattern.indices,
+            self.external_force, self.mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
             c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
             ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
             self.assembler.kpos, self.assembler.identity, np.zeros((22, 8)),
@@ -162,8 +164,7 @@ class System:
 
     def add_mass_times(self, a: np.ndarray, out: np.ndarray) -> None:
         """out[:n] += M a."""
-        p = self.pattern
-        csr_matvec_add(p.indptr, p.indices, self.mass_data, a, out, self.n)
+        csr_matvec_add(self.mass.indptr, self.mass.indices, self.mass.data, a, out, self.n)
 
     def strain_energy(self, q: np.ndarray) -> float:
         return self.assembler.strain_energy(q)
