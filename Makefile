@@ -22,5 +22,10 @@ lint: $(STAMP)
 test: lint
 	$(BIN)/python -m pytest -q
 
+# ancf against Exudyn on the stepped beam (benchmarks/README.md); Exudyn only for this target
+bench: $(STAMP)
+	$(BIN)/python -m pip install --quiet -e ".[bench]"
+	$(BIN)/python benchmarks/compare_exudyn.py
+
 clean:
 	rm -rf $(VENV) results
