@@ -28,10 +28,9 @@ from ancf.solvers.linear import (
     BandedLU,
     SingularMatrixError,
     SparseLU,
-    band_factor,
-    band_fill,
+    band_factor_any,
     band_pivot_ratio,
-    band_solve,
+    band_solve_any,
     choose_solver,
 )
 from ancf.system import System, evaluate
@@ -278,6 +277,8 @@ def _newton_banded(
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
     n = q1.shape[0]
+    symmetric = R.shape[0] == n  # no multipliers: Newton's matrix is symmetric, usually positive definite
+    cholesky = False
     beta_p, scale = coefficients[0], coefficients[3]
     dq_norm = r_min = r_prev = np.inf
     factorizations = 0
@@ -290,13 +291,13 @@ def _newton_banded(
             return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
         r_prev, r_min = r, min(r_min, r)
         if fresh:
-            band_fill(B, flat_pos, data)
-            if band_factor(B, kl, ku, piv, last) != 0 or not band_pivot_ratio(B, kl) > 1e-20:
+            info, cholesky = band_factor_any(B, kl, ku, piv, last, flat_pos, data, symmetric)
+            if info != 0 or not band_pivot_ratio(B, kl) > 1e-20:
                 return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
             factorizations += 1
         for i in range(order.shape[0]):
             work[i] = R[order[i]]
-        band_solve(B, kl, ku, piv, last, work)
+        band_solve_any(B, kl, ku, piv, last, cholesky, work)
         for i in range(order.shape[0]):
             dx[order[i]] = work[i]
         dq_norm = _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)

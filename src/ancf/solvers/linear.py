@@ -121,6 +121,71 @@ def band_solve(B, kl, ku, piv, last, b):
 
 
 @njit(cache=True)
+def band_cholesky(B, kl, ku):
+    """Cholesky factor U (A = U^T U) of a symmetric band matrix, in place in the upper part of B.
+
+    Half the work of band_factor; returns False, with B spoilt, if A is not positive definite.
+    """
+    N = B.shape[0]
+    for k in range(N):
+        d = B[k, kl]
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        B[k, kl] = d
+        inv = 1.0 / d
+        right = min(N - 1, k + ku)
+        for c in range(k + 1, right + 1):
+            B[k, c - k + kl] *= inv
+        for r in range(k + 1, right + 1):
+            u = B[k, r - k + kl]
+            if u != 0.0:
+                for c in range(r, right + 1):
+                    B[r, c - r + kl] -= u * B[k, c - k + kl]
+    return True
+
+
+@njit(cache=True)
+def band_cholesky_solve(B, kl, ku, b):
+    """Solve U^T U x = b in place with the factor of band_cholesky."""
+    N = B.shape[0]
+    for k in range(N):
+        v = b[k] / B[k, kl]
+        b[k] = v
+        if v != 0.0:
+            for c in range(k + 1, min(N - 1, k + ku) + 1):
+                b[c] -= B[k, c - k + kl] * v
+    for k in range(N - 1, -1, -1):
+        v = b[k]
+        for c in range(k + 1, min(N - 1, k + ku) + 1):
+            v -= B[k, c - k + kl] * b[c]
+        b[k] = v / B[k, kl]
+
+
+@njit(cache=True)
+def band_factor_any(B, kl, ku, piv, last, flat_pos, data, symmetric):
+    """Fill B with data and factor it: Cholesky if symmetric and it succeeds, else LU.
+
+    Returns (0 or the LU's zero-pivot info, whether the factor is Cholesky).
+    """
+    band_fill(B, flat_pos, data)
+    if symmetric and band_cholesky(B, kl, ku):
+        return 0, True
+    if symmetric:
+        band_fill(B, flat_pos, data)
+    return band_factor(B, kl, ku, piv, last), False
+
+
+@njit(cache=True)
+def band_solve_any(B, kl, ku, piv, last, cholesky, b):
+    """Solve in place with the factor of band_factor_any."""
+    if cholesky:
+        band_cholesky_solve(B, kl, ku, b)
+    else:
+        band_solve(B, kl, ku, piv, last, b)
+
+
+@njit(cache=True)
 def band_pivot_ratio(B, kl):
     """Smallest over largest |pivot| of the factors."""
     lo, hi = np.inf, 0.0
