@@ -139,7 +139,7 @@ class _Stepper:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
         self.Ma[:] = 0.0
         self.system.add_mass_times(v, self.Ma)
-        return 0.5 * (v @ self.Ma), self.system.strain_energy(q), -(self.F_ext @ q)
+        return 0.5 * _dot(v, self.Ma), self.system.strain_energy(q), -_dot(self.F_ext, q)
 
     def initial_state(self):
         """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
@@ -174,7 +174,7 @@ class _Stepper:
         lam_hat = lam / scale
         self.Ma[:] = 0.0
         s.add_mass_times(a, self.Ma)
-        F_ref = max(np.linalg.norm(self.F_ext), np.linalg.norm(self.Ma), 1e-300)
+        F_ref = max(np.sqrt(_dot(self.F_ext, self.F_ext)), np.sqrt(_dot(self.Ma, self.Ma)), 1e-300)
         coefficients = np.array([beta_p, gamma_p, 1.0 / (beta * h * h), scale, F_ref, self.x_scale])
         settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified)
         state = (q1, v1, a1, aa1, lam_hat)
@@ -215,6 +215,15 @@ class _Stepper:
                 factorizations += 1
             dq_norm = _apply_increment(self.solver.solve(R), q1, v1, a1, aa1, lam_hat, coefficients, n)
         raise AssertionError("unreachable: _verdict stops at max_iterations")
+
+
+@njit(cache=True)
+def _dot(x, y):
+    """x . y compiled: BLAS threads on vectors this short cost more than they save, badly so on a busy machine."""
+    v = 0.0
+    for i in range(x.shape[0]):
+        v += x[i] * y[i]
+    return v
 
 
 ITERATE, CONVERGED, NOT_FINITE, MAX_ITERATIONS, DIVERGES, SINGULAR = range(6)
