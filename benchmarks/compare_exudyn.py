@@ -48,9 +48,9 @@ SIZES = (32, 512, 2048)
 REPEATS = {32: 5, 512: 3, 2048: 2}
 SCALING_SIZES = (2048, 8192, 32768)
 SCALING_T_END = 0.1
-# ancf's Newton settings; Exudyn's are the defaults of run_exudyn (residualMode 1, 1e-10)
+# Newton settings: both test the increment at 1e-10 (see differences() and benchmarks/README.md)
 ANCF_NEWTON = dict(rtol=1e-8, xtol=1e-10)
-EXUDYN_NEWTON = dict(newton_residual_mode=1, newton_rel_tol=1e-10, newton_abs_tol=1e-10)
+EXUDYN_NEWTON = dict(newton_residual_mode=1, newton_per_coordinate=True, newton_rel_tol=1e-10, newton_abs_tol=1e-10)
 
 # --- agreement check -----------------------------------------------------------------------------
 # Exudyn starts from a0 = 0 (its consistent start diverges from 512 elements per member), ancf from
@@ -121,9 +121,11 @@ def differences() -> list[str]:
         "Exudyn a0 = 0 (computeInitialAccelerations=False, resetAccelerations=True), because its consistent "
         "start diverges in the first step from 512 elements per member at h = 0.01 s",
         "Newton: ancf stops when max|dq| <= 1e-10 (1 + 1.8 m), |C| <= 1e-10 and ||R||/max(|F_ext|, |M a|) <= 1e-8 "
-        "(or at its round-off floor); Exudyn residualMode=1: ||dq_ODE2||_2 <= max(1e-10 ||dq_1||_2, 1e-10). "
-        "Both tests are on the increment at 1e-10 m, and both codes take 4 to 5 iterations a step "
-        "(Exudyn's default residualMode=0 tests the unscaled residual, whose round-off floor grows with the mesh)",
+        "(or at its round-off floor); Exudyn residualMode=1 with weightTolerancePerCoordinate: "
+        "rms(dq_ODE2) <= 1e-10 or ||dq_ODE2|| <= 1e-10 ||dq_1||. Both test the increment at 1e-10 per coordinate; "
+        "a tighter Exudyn test stalls at its round-off floor at 2048 elements per member (the unweighted 2-norm "
+        "at 1e-10 fails at t = 0.39 s), and Exudyn's default residualMode=0 tests the unscaled residual, whose "
+        "round-off floor grows with the mesh",
         "predictor: ancf q1 = q + h v (constant velocity); Exudyn its own generalized-alpha predictor",
         "integration rule: the same; ancf 'lobatto' = Exudyn useReducedOrderIntegration=2 "
         "(axial 3-point Lobatto, bending 2-point Gauss)",
@@ -603,40 +605,32 @@ def _best_time(fn, min_time: float = 0.2) -> float:
 
 
 def kernel_times(system, traj, t: float) -> dict:
-    """Time the compiled kernels of one Newton iteration at the state of instant t (ms per call).
+    """Time the parts of one Newton iteration at the state of instant t (ms per call).
 
-    Uses ancf's internals (the compiled evaluate and banded-LU kernels); returns {} if they changed.
+    Calls System.evaluate and the chosen linear solver's factor and solve, each through its Python
+    method (a few microseconds of call overhead each); returns {"error": ...} if they changed.
     """
     try:
         import ancf
         from ancf.solvers import generalized_alpha as ga
-        from ancf.solvers import linear
-        from ancf.system import evaluate
 
         st = ga._Stepper(system, ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON), "auto")
-        b = st.solver
-        if not isinstance(b, linear.BandedLU):
-            return {}
+        solver = st.solver
         g = st.method
         beta_p = (1.0 - g.alpha_m) / ((1.0 - g.alpha_f) * g.beta * STEP * STEP)
         scale = beta_p * st.m_typical + st.k_typical
         i = traj.index(t)
         q, a, lam = traj.q[i].copy(), traj.a[i].copy(), traj.lam[i] / scale
-        R, data, work = st.R, st.data, b.work
-        args = system.kernel_args
+        R, data = st.R, st.data
         out = {
-            "evaluate R + matrix": _best_time(lambda: evaluate(args, q, a, lam, scale, beta_p, R, data, True)),
-            "evaluate R only": _best_time(lambda: evaluate(args, q, a, lam, scale, beta_p, R, R[:0], False)),
-            "band fill": _best_time(lambda: linear.band_fill(b.B, b.flat_pos, data)),
+            "evaluate": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, data)),
+            "evaluate R only": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, None)),
         }
-        fill_factor = _best_time(
-            lambda: (linear.band_fill(b.B, b.flat_pos, data), linear.band_factor(b.B, b.kl, b.ku, b.piv, b.last))
-        )
-        out["band factor"] = max(fill_factor - out["band fill"], 0.0)
-        work[:] = R[b.order]
-        out["band solve"] = _best_time(lambda: linear.band_solve(b.B, b.kl, b.ku, b.piv, b.last, work))
+        system.evaluate(q, a, lam, scale, beta_p, R, data)
+        out["factor"] = _best_time(lambda: solver.factor(data))
+        out["solve"] = _best_time(lambda: solver.solve(R))
         out = {k: 1e3 * v for k, v in out.items()}
-        out["bandwidth"] = b.bandwidth
+        out["solver"] = solver.name + (f", band {solver.bandwidth}" if hasattr(solver, "bandwidth") else "")
         return out
     except Exception as err:  # internals changed: say so, do not fail the benchmark
         return {"error": repr(err)}
@@ -693,29 +687,27 @@ def profile(sizes, methods) -> dict:
                 flush=True,
             )
     print()
-    print(f"One Newton iteration, its compiled kernels timed alone at the state of t = {T_STRAIN} s (ms per call):")
-    print("  evaluate: residual, mass, element forces and tangents, constraints into R and Newton's matrix;")
-    print("  fill: scatter into band storage; factor / solve: banded LU; sum: evaluate + fill + factor + solve;")
-    print("  measured: solve_dynamic's time / Newton iterations (includes the extra evaluation that finds")
-    print("  convergence, the energy check and the time-step driver).")
-    keys = ["evaluate R + matrix", "evaluate R only", "band fill", "band factor", "band solve"]
+    print(f"One Newton iteration, its parts timed alone at the state of t = {T_STRAIN} s (ms per call):")
+    print("  evaluate: residual and Newton's matrix (mass, element forces and tangents, constraints), compiled;")
+    print("  R only: the residual alone; factor (including the scatter into its storage) and solve: the linear")
+    print("  solver; sum: evaluate + factor + solve; measured: solve_dynamic's time / Newton iterations (it")
+    print("  includes the extra evaluation per step that finds convergence, the energy check and the driver).")
     print(
-        f"{'el./member':>10} {'method':<14} {'band':>4} {'evaluate':>9} {'(R only)':>9} {'fill':>7} {'factor':>7} "
-        f"{'solve':>7} {'sum':>7} {'measured':>9} {'evaluate':>9} {'LU':>6}"
+        f"{'el./member':>10} {'method':<14} {'evaluate':>9} {'R only':>8} {'factor':>8} {'solve':>8} {'sum':>8} "
+        f"{'measured':>9} {'evaluate':>9} {'factor':>7} {'solve':>6}  linear solver"
     )
     for (n, m), (system, traj, plain) in states.items():
         k = kernel_times(system, traj, T_STRAIN)
         out[f"{n}/{m}"]["kernels_ms"] = k
-        if not k or "error" in k:
-            print(f"{n:>10} {m:<14} kernel breakdown unavailable: {k.get('error', 'not the banded LU')}")
+        if "error" in k:
+            print(f"{n:>10} {m:<14} unavailable: {k['error']}")
             continue
-        total = k["evaluate R + matrix"] + k["band fill"] + k["band factor"] + k["band solve"]
+        total = k["evaluate"] + k["factor"] + k["solve"]
         per_it = 1e3 * plain["solve_wall_time_s"] / plain["newton_iterations"]
         print(
-            f"{n:>10} {m:<14} {k['bandwidth']:>4} "
-            + " ".join(f"{k[c]:{9 if i < 2 else 7}.4f}" for i, c in enumerate(keys))
-            + f" {total:7.4f} {per_it:9.4f} {100 * k['evaluate R + matrix'] / total:8.1f}% "
-            f"{100 * (k['band fill'] + k['band factor'] + k['band solve']) / total:5.1f}%"
+            f"{n:>10} {m:<14} {k['evaluate']:9.4f} {k['evaluate R only']:8.4f} {k['factor']:8.4f} {k['solve']:8.4f} "
+            f"{total:8.4f} {per_it:9.4f} {100 * k['evaluate'] / total:8.1f}% {100 * k['factor'] / total:6.1f}% "
+            f"{100 * k['solve'] / total:5.1f}%  {k['solver']}"
         )
     return out
 

@@ -30,14 +30,17 @@ Settings that differ from ancf's and why (compare_exudyn.py prints them):
   one-element boundary layer at the pin; Exudyn's predictor extrapolates it); with a0 = 0 the
   response is shifted by O(h): about 3e-3 m at the tip at 2.5 s and 0.3 % in the joint strains
   at 0.6 s, whatever the mesh.
-* Newton criterion: ``residualMode=1`` (the 2-norm of the ODE2 increment, ||dq||_2 <=
-  max(relTol ||dq_1||_2, absTol)) with relTol = absTol = 1e-10, against ancf's max-norm
+* Newton criterion: ``residualMode=1`` (the ODE2 increment) with
+  ``weightTolerancePerCoordinate=True`` and relTol = absTol = 1e-10: converged when
+  ||dq||_2 / sqrt(n) <= 1e-10 or ||dq||_2 <= 1e-10 ||dq_1||_2, against ancf's max-norm
   increment <= 1e-10 (1 + extent) plus |C| <= 1e-10 plus relative residual <= 1e-8 (or at its
-  round-off floor). The default ``residualMode=0`` tests the unscaled residual norm
-  [M a - f + C_q^T lam; C] (mixed N and m) against relTol times the first residual or absTol;
-  its round-off floor grows with the mesh (about 1e-7 N at 32 elements per member, 5e-6 N at
-  512, 4e-5 N at 2048), so relTol = 1e-8 is unreachable on fine meshes and an absTol loose
-  enough for them stops coarse meshes early.
+  round-off floor). Unweighted (||dq||_2 <= 1e-10) the test stalls at its round-off floor at
+  2048 elements per member (no convergence in 25 iterations at t = 0.39 s); rms 1e-12 converges
+  but takes 27 % more iterations there for the same result. The default ``residualMode=0`` tests
+  the unscaled residual norm [M a - f + C_q^T lam; C] (mixed N and m) against relTol times the
+  first residual or absTol; its round-off floor grows with the mesh (about 1e-7 N at 32 elements
+  per member, 5e-6 N at 512, 4e-5 N at 2048), so relTol = 1e-8 is unreachable on fine meshes and
+  an absTol loose enough for them stops coarse meshes early.
 """
 
 from __future__ import annotations
@@ -98,6 +101,7 @@ def run_exudyn(
     newton_rel_tol: float = 1e-10,
     newton_abs_tol: float = 1e-10,
     newton_max_iter: int = 25,
+    newton_per_coordinate: bool = True,
     modified_newton: bool = False,
     compute_initial_accelerations: bool = False,
     adaptive_step: bool = False,
@@ -232,7 +236,7 @@ def run_exudyn(
     ti.newton.relativeTolerance = newton_rel_tol
     ti.newton.absoluteTolerance = newton_abs_tol
     ti.newton.maxIterations = newton_max_iter
-    ti.newton.weightTolerancePerCoordinate = False
+    ti.newton.weightTolerancePerCoordinate = newton_per_coordinate
     ti.newton.numericalDifferentiation.forODE2 = False  # analytic Jacobians of the cables
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     ss.linearSolver.reuseAnalyzedPattern = reuse_analyzed_pattern
@@ -315,6 +319,7 @@ def main(argv=None):
     ap.add_argument("--mode", type=int, default=1, help="newton.residualMode (0 residual, 1 increment)")
     ap.add_argument("--rtol", type=float, default=1e-10)
     ap.add_argument("--atol", type=float, default=1e-10)
+    ap.add_argument("--unweighted", action="store_true", help="weightTolerancePerCoordinate=False")
     ap.add_argument("--integration", type=int, default=2, help="useReducedOrderIntegration (0, 1, 2)")
     ap.add_argument("--no-fast", action="store_true", help="use exudynCPP instead of exudynCPPfast")
     a = ap.parse_args(argv)
@@ -337,6 +342,7 @@ def main(argv=None):
                 newton_residual_mode=a.mode,
                 newton_rel_tol=a.rtol,
                 newton_abs_tol=a.atol,
+                newton_per_coordinate=not a.unweighted,
                 compute_initial_accelerations=a.init_acc,
                 adaptive_step=a.adaptive,
                 fast=not a.no_fast,
