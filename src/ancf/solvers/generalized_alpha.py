@@ -181,17 +181,17 @@ class _Stepper:
         if isinstance(self.solver, BandedLU):
             b = self.solver
             verdict, it, r, worst, factorizations = _newton_banded(
-                s.kernel_args, *state, coefficients, *settings, self.R, self.data,
+                s.kernel_args, *state, q, coefficients, *settings, self.R, self.data,
                 b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, b.order, b.work, self.dx,
             )  # fmt: skip
         else:
-            verdict, it, r, worst, factorizations = self._newton_python(state, coefficients, settings)
+            verdict, it, r, worst, factorizations = self._newton_python(state, q, coefficients, settings)
         self.n_factorizations += factorizations
         if verdict == CONVERGED:
             return q1, v1, a1, aa1, lam_hat * scale, it, r
         raise _Failure(_FAILURES[verdict].format(nw.max_iterations), r, worst)
 
-    def _newton_python(self, state, coefficients, settings):
+    def _newton_python(self, state, q, coefficients, settings):
         """Newton's loop with a sparse LU: the same verdicts as the compiled _newton_banded."""
         q1, v1, a1, aa1, lam_hat = state
         rtol, xtol, max_iterations, modified = settings
@@ -203,6 +203,8 @@ class _Stepper:
             fresh = not modified or it == 0
             s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh else None)
             r, c = _residual_norms(R, n, coefficients)
+            if it == 0 and r > RESTART_RESIDUAL:
+                r, c = _start_at_rest(s.kernel_args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, self.dx, r, c)
             verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
             if verdict != ITERATE:
                 return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
@@ -262,6 +264,34 @@ def _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, x_scale, max_iteratio
     return ITERATE
 
 
+RESTART_RESIDUAL = 1e4
+
+
+@njit(cache=True)
+def _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c):
+    """Newton's start q1 = q (no motion) instead of q + h v, if its residual is smaller.
+
+    Fine meshes start with spiky consistent accelerations near supports; the velocities of the
+    first steps inherit them, and q + h v can then be so far off that Newton diverges.
+    Returns the residual norms at the start kept (R and data hold its residual and matrix).
+    """
+    n = q1.shape[0]
+    for i in range(n):
+        dx[i] = q1[i] - q[i]
+    for i in range(n, dx.shape[0]):
+        dx[i] = 0.0
+    _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
+    evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, True)
+    r_rest, c_rest = _residual_norms(R, n, coefficients)
+    if r_rest < r:
+        return r_rest, c_rest
+    for i in range(dx.shape[0]):
+        dx[i] = -dx[i]
+    _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
+    evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, True)
+    return r, c
+
+
 @njit(cache=True)
 def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
     """Subtract Newton's increment from q and lam and update v, a, aa consistently; returns max |dq|."""
@@ -281,7 +311,7 @@ def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
 
 @njit(cache=True)
 def _newton_banded(
-    args, q1, v1, a1, aa1, lam_hat, coefficients, rtol, xtol, max_iterations, modified, R, data,
+    args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R, data,
     B, kl, ku, piv, last, flat_pos, order, work, dx,
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
@@ -295,6 +325,8 @@ def _newton_banded(
         fresh = not modified or it == 0
         evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh)
         r, c = _residual_norms(R, n, coefficients)
+        if it == 0 and r > RESTART_RESIDUAL:
+            r, c = _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c)
         verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
         if verdict != ITERATE:
             return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
