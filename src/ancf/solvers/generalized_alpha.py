@@ -316,8 +316,8 @@ def _newton_banded(
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
     n = q1.shape[0]
-    symmetric = R.shape[0] == n  # no multipliers: Newton's matrix is symmetric, usually positive definite
-    cholesky = False
+    definite = R.shape[0] == n  # no multipliers: LDL^T without pivoting (LU if it fails)
+    ldlt = False
     beta_p, scale = coefficients[0], coefficients[3]
     dq_norm = r_min = r_prev = np.inf
     factorizations = 0
@@ -332,13 +332,13 @@ def _newton_banded(
             return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
         r_prev, r_min = r, min(r_min, r)
         if fresh:
-            info, cholesky = band_factor_any(B, kl, ku, piv, last, flat_pos, data, symmetric)
+            info, ldlt = band_factor_any(B, kl, ku, piv, last, flat_pos, data, definite)
             if info != 0 or not band_pivot_ratio(B, kl) > 1e-20:
                 return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
             factorizations += 1
         for i in range(order.shape[0]):
             work[i] = R[order[i]]
-        band_solve_any(B, kl, ku, piv, last, cholesky, work)
+        band_solve_any(B, kl, ku, piv, last, ldlt, work)
         for i in range(order.shape[0]):
             dx[order[i]] = work[i]
         dq_norm = _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)

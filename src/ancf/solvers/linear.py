@@ -121,66 +121,71 @@ def band_solve(B, kl, ku, piv, last, b):
 
 
 @njit(cache=True)
-def band_cholesky(B, kl, ku):
-    """Cholesky factor U (A = U^T U) of a symmetric band matrix, in place in the upper part of B.
+def band_ldlt(B, kl, ku):
+    """A = U^T D U of a symmetric band matrix without pivoting, in the upper part of B (D on the diagonal).
 
-    Half the work of band_factor; returns False, with B spoilt, if A is not positive definite.
+    Half the work of band_factor. Returns False, with B spoilt, when a pivot is tiny: then LU is
+    needed (saddle-point matrices of constraints, measured: LDL^T without pivoting loses too much
+    accuracy there on fine meshes).
     """
     N = B.shape[0]
+    big = 0.0
+    for k in range(N):
+        big = max(big, abs(B[k, kl]))
     for k in range(N):
         d = B[k, kl]
-        if not d > 0.0:
+        if not abs(d) > 1e-13 * big:
             return False
-        d = np.sqrt(d)
-        B[k, kl] = d
         inv = 1.0 / d
         right = min(N - 1, k + ku)
-        for c in range(k + 1, right + 1):
-            B[k, c - k + kl] *= inv
         for r in range(k + 1, right + 1):
-            u = B[k, r - k + kl]
+            u = B[k, r - k + kl] * inv
             if u != 0.0:
                 for c in range(r, right + 1):
                     B[r, c - r + kl] -= u * B[k, c - k + kl]
+        for c in range(k + 1, right + 1):
+            B[k, c - k + kl] *= inv
     return True
 
 
 @njit(cache=True)
-def band_cholesky_solve(B, kl, ku, b):
-    """Solve U^T U x = b in place with the factor of band_cholesky."""
+def band_ldlt_solve(B, kl, ku, b):
+    """Solve U^T D U x = b in place with the factor of band_ldlt."""
     N = B.shape[0]
     for k in range(N):
-        v = b[k] / B[k, kl]
-        b[k] = v
+        v = b[k]
         if v != 0.0:
             for c in range(k + 1, min(N - 1, k + ku) + 1):
                 b[c] -= B[k, c - k + kl] * v
+    for k in range(N):
+        b[k] /= B[k, kl]
     for k in range(N - 1, -1, -1):
         v = b[k]
         for c in range(k + 1, min(N - 1, k + ku) + 1):
             v -= B[k, c - k + kl] * b[c]
-        b[k] = v / B[k, kl]
+        b[k] = v
 
 
 @njit(cache=True)
-def band_factor_any(B, kl, ku, piv, last, flat_pos, data, symmetric):
-    """Fill B with data and factor it: Cholesky if symmetric and it succeeds, else LU.
+def band_factor_any(B, kl, ku, piv, last, flat_pos, data, definite):
+    """Fill B with the symmetric matrix data and factor it: LDL^T if `definite` (no multipliers:
+    the matrix is almost always positive definite) unless it meets a tiny pivot, else LU.
 
-    Returns (0 or the LU's zero-pivot info, whether the factor is Cholesky).
+    Returns (0 or the LU's zero-pivot info, whether the factor is LDL^T).
     """
     band_fill(B, flat_pos, data)
-    if symmetric and band_cholesky(B, kl, ku):
-        return 0, True
-    if symmetric:
+    if definite:
+        if band_ldlt(B, kl, ku):
+            return 0, True
         band_fill(B, flat_pos, data)
     return band_factor(B, kl, ku, piv, last), False
 
 
 @njit(cache=True)
-def band_solve_any(B, kl, ku, piv, last, cholesky, b):
+def band_solve_any(B, kl, ku, piv, last, ldlt, b):
     """Solve in place with the factor of band_factor_any."""
-    if cholesky:
-        band_cholesky_solve(B, kl, ku, b)
+    if ldlt:
+        band_ldlt_solve(B, kl, ku, b)
     else:
         band_solve(B, kl, ku, piv, last, b)
 
