@@ -108,16 +108,23 @@ def rigid_l_pendulum_tip(times, L1, L2):
     )
 
 
-@pytest.mark.parametrize("method", ["transformation", "constraint"])
-def test_very_stiff_l_structure_swings_like_a_rigid_pendulum(method):
-    L1, L2 = 0.5, 0.3
+L1, L2 = 0.5, 0.3
+
+
+def stiff_l_pendulum(method):
+    """An L of arms L1 (along +x) and L2 (down), so stiff that it swings like a rigid body, pinned at A."""
     s = ancf.Structure(joint_method=method)
     kw = dict(width=0.03, height=0.03, E=2e13, density=7800.0)
     s.add_member("AB", (0, 0), (L1, 0), elements=2, **kw)
     s.add_member("BC", (L1, 0), (L1, -L2), elements=2, **kw)
     s.add_support((0, 0), "pinned")
     s.set_gravity((0, -9.81))
-    system = ancf.System(s)
+    return ancf.System(s)
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_very_stiff_l_structure_swings_like_a_rigid_pendulum(method):
+    system = stiff_l_pendulum(method)
     times = np.array([0.2, 0.4, 0.6, 0.8, 1.0])
     tr = ancf.solve_dynamic(system, 1.0, 1e-3, ancf.GeneralizedAlpha(0.9), output_times=times)
     tips = np.array([system.cmap.expand(q)[-1, :2] for q in tr.q])
@@ -127,14 +134,7 @@ def test_very_stiff_l_structure_swings_like_a_rigid_pendulum(method):
 
 
 def test_adaptive_steps_meet_the_tolerance_with_fewer_steps():
-    L1, L2 = 0.5, 0.3
-    s = ancf.Structure(joint_method="constraint")
-    kw = dict(width=0.03, height=0.03, E=2e13, density=7800.0)
-    s.add_member("AB", (0, 0), (L1, 0), elements=2, **kw)
-    s.add_member("BC", (L1, 0), (L1, -L2), elements=2, **kw)
-    s.add_support((0, 0), "pinned")
-    s.set_gravity((0, -9.81))
-    system = ancf.System(s)
+    system = stiff_l_pendulum("constraint")
     times = np.array([0.25, 0.5, 0.75, 1.0])
     exact = rigid_l_pendulum_tip(times, L1, L2)
 

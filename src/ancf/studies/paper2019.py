@@ -245,21 +245,27 @@ def _rel(a: float, b: float) -> float:
     return abs(a - b) / abs(b) if b != 0 else math.inf
 
 
-def converge_reference(key: tuple, tol: float = REFERENCE_TOL) -> Reference:
-    """Halve the step (method C, Lobatto, 32 elements) until the force-balance joint strains settle."""
+def _reference_case(key: tuple, step: float = STEP) -> Case:
+    """The reference's run of a problem (method C, Lobatto), up to the report instant only."""
     problem, par = key
-    cfg = REFERENCE[problem]
-    start = time.perf_counter()
     base = Case(
         problem,
         "constraint",
         "lobatto",
-        cfg["elements"],
+        REFERENCE[problem]["elements"],
         par if problem == "straight" else FOLDED["height"],
         0.0 if problem == "straight" else par,
+        step=step,
         details=False,
     )
-    base = replace(base, t_end=base.t_report)  # nothing after the report instant matters
+    return replace(base, t_end=base.t_report)  # nothing after the report instant matters
+
+
+def converge_reference(key: tuple, tol: float = REFERENCE_TOL) -> Reference:
+    """Halve the step (method C, Lobatto, 32 elements) until the force-balance joint strains settle."""
+    cfg = REFERENCE[key[0]]
+    start = time.perf_counter()
+    base = _reference_case(key)
     ladder, changes, failures = [], [], []
     converged = False
     for k in range(cfg["max_halvings"] + 1):
@@ -300,19 +306,8 @@ def converge_reference(key: tuple, tol: float = REFERENCE_TOL) -> Reference:
 
 def reference_checks(ref: Reference) -> list[tuple[str, Case]]:
     """Runs at the reference's step that test the choice of mesh, method and integration."""
-    problem, par = ref.key
-    cfg = REFERENCE[problem]
-    base = Case(
-        problem,
-        "constraint",
-        "lobatto",
-        cfg["elements"],
-        par if problem == "straight" else FOLDED["height"],
-        0.0 if problem == "straight" else par,
-        step=ref.step,
-        details=False,
-    )
-    base = replace(base, t_end=base.t_report)
+    cfg = REFERENCE[ref.key[0]]
+    base = _reference_case(ref.key, ref.step)
     return [
         (f"C lobatto {cfg['check_elements']} el.", replace(base, elements=cfg["check_elements"])),
         (f"C lobatto {cfg['elements'] // 2} el.", replace(base, elements=cfg["elements"] // 2)),
