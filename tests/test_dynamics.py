@@ -153,3 +153,18 @@ def test_adaptive_steps_meet_the_tolerance_with_fewer_steps():
     assert errors[0] < 2e-3 * (L1 + L2)
     assert steps[0] < fixed.n_steps / 2  # and the loose one needs far fewer steps than h = 1e-3
     assert steps[0] < steps[1]
+
+
+def test_a_failing_run_says_where_and_keeps_its_output():
+    system = ancf.System(stepped_beam("constraint", 0.001, 4))
+    newton = ancf.Newton(max_iterations=2)  # too few to converge a step of 0.01 s
+    with pytest.raises(ancf.SolverError) as failure:
+        ancf.solve_dynamic(system, 0.05, 0.01, newton=newton, max_step_halvings=1)
+    message = str(failure.value)
+    assert "dynamics: Newton failed at t = " in message
+    assert "after 1 halvings: no convergence in 2 iterations" in message
+    assert "largest at the" in message and ("member" in message or "joint" in message)
+    partial = failure.value.trajectory
+    assert not partial.completed and partial.message == message
+    assert partial.t[0] == 0.0 and partial.q.shape == (len(partial.t), system.n)
+    assert partial.n_step_reductions == 1

@@ -1,0 +1,118 @@
+"""Joint layer: the constraint functions' derivatives, the coordinate map, and mixed joint methods."""
+
+import numpy as np
+import pytest
+from frame_theory import displacement
+
+import ancf
+from ancf.joints import slope_constraint_values
+from ancf.quadrature import gauss, lobatto3
+
+STEEL = dict(E=2.0e11, density=7800.0)
+
+
+def three_way_joint(method):
+    """Three members meeting at B at different angles (two constraints under method C)."""
+    s = ancf.Structure(joint_method=method)
+    s.add_member("AB", (0, 0), (0.9, 0), elements=3, width=0.03, height=0.008, **STEEL)
+    s.add_member("BC", (0.9, 0), (0.9, 0.9), elements=3, width=0.03, height=0.002, **STEEL)
+    s.add_member("BD", (1.5, -0.4), (0.9, 0), elements=2, width=0.03, height=0.004, **STEEL)
+    s.add_support((0, 0), "pinned")
+    return ancf.System(s)
+
+
+def residual(system, x, scale):
+    R = np.zeros(system.N)
+    system.elastic(x[: system.n], R, None)
+    system.constraints(x[: system.n], x[system.n :], scale, R, None)
+    return R
+
+
+def test_constraint_jacobian_and_hessian_are_the_derivatives():
+    system = three_way_joint("constraint")
+    assert system.m == 2
+    rng = np.random.default_rng(0)
+    x = np.concatenate([system.q0 + 0.05 * rng.standard_normal(system.n), rng.standard_normal(system.m)])
+    scale = 3.7
+    R = np.zeros(system.N)
+    data = np.zeros(system.pattern.nnz)
+    system.constraints(x[: system.n], x[system.n :], scale, R, data)
+    J = system.csr(data).toarray()
+    J_fd = np.empty_like(J)
+    h = 1e-7
+
+    def constraint_part(x):
+        R = np.zeros(system.N)
+        system.constraints(x[: system.n], x[system.n :], scale, R, None)
+        return R
+
+    for i in range(system.N):
+        e = np.zeros(system.N)
+        e[i] = h
+        J_fd[:, i] = (constraint_part(x + e) - constraint_part(x - e)) / (2 * h)
+    assert np.abs(J - J_fd).max() < 1e-6 * np.abs(J).max()
+    assert np.allclose(R[system.n :], scale * slope_constraint_values(system.cmap, x[: system.n]), rtol=1e-12)
+
+
+def test_constraints_hold_in_the_undeformed_state_and_under_rigid_rotation():
+    system = three_way_joint("constraint")
+    assert np.abs(slope_constraint_values(system.cmap, system.q0)).max() < 1e-15
+    full = system.cmap.expand(system.q0)
+    # rotate every slope by the same angle: the relative angles, hence C, do not change
+    c, s = np.cos(0.8), np.sin(0.8)
+    q = system.q0.copy()
+    for node in range(system.mesh.n_nodes):
+        idx = system.cmap.idx[node, 1]
+        if np.all(idx >= 0) and np.allclose(system.cmap.T[node, 1], np.eye(2)):
+            r = full[node, 2:]
+            q[idx] = (c * r[0] - s * r[1], s * r[0] + c * r[1])
+    assert np.abs(slope_constraint_values(system.cmap, q)).max() < 1e-15
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_coordinate_map_reproduces_the_undeformed_mesh(method):
+    system = three_way_joint(method)
+    full = system.cmap.expand(system.q0)
+    assert np.allclose(full[:, :2], system.mesh.node_xy, atol=1e-15)
+    assert np.allclose(full[:, 2:], system.mesh.node_slope, atol=1e-15)
+    # pinned A: its slope (2); 5 interior nodes and the free ends C, D (4 each); the joint B: its
+    # position and one slope (method T) or one slope per member (method C)
+    joint = 2 + (2 if method == "transformation" else 3 * 2)
+    assert system.n == 2 + 4 * 5 + 4 * 2 + joint
+
+
+def test_methods_mix_in_one_structure():
+    """A column with a constraint joint at B and a transformation joint at C, against frame theory."""
+    s = ancf.Structure(joint_method="transformation")
+    kw = dict(width=0.01, height=0.02, **STEEL)
+    s.add_member("AB", (0, 0), (0, 0.6), elements=3, **kw)
+    s.add_member("BC", (0, 0.6), (0.5, 0.6), elements=3, **kw)
+    s.add_member("CD", (0.5, 0.6), (0.5, 0.2), elements=3, **kw)
+    s.add_joint((0, 0.6), "constraint")
+    s.add_support((0, 0), "clamped")
+    loads = [((0.5, 0.2), (2e-3, -3e-3))]
+    s.add_point_load(*loads[0])
+    system = ancf.System(s)
+    assert [j.method for j in system.cmap.joints] == ["constraint", "transformation"]
+    sol = ancf.solve_static(system, load_steps=1)
+    node = system.mesh.find_nodes((0.5, 0.2))[0]
+    u = system.cmap.expand(sol.q)[node, :2] - (0.5, 0.2)
+    theory = [dict(start=m.start, end=m.end, EA=m.EA, EI=m.EI) for m in s.members]
+    exact = np.array([displacement(theory, loads, (0.5, 0.2), d) for d in ((1, 0), (0, 1))])
+    assert np.abs(u - exact).max() < 1e-4 * np.abs(exact).max()
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4, 5])
+def test_gauss_rules_are_exact_to_their_degree(n):
+    rule = gauss(n)
+    for degree in range(rule.degree + 1):
+        assert abs(rule.weights @ rule.points**degree - 1 / (degree + 1)) < 1e-14
+    assert abs(rule.weights @ rule.points ** (rule.degree + 1) - 1 / (rule.degree + 2)) > 1e-6
+
+
+def test_lobatto_rule_is_simpson():
+    rule = lobatto3()
+    assert np.array_equal(rule.points, [0.0, 0.5, 1.0])
+    for degree in range(4):
+        assert abs(rule.weights @ rule.points**degree - 1 / (degree + 1)) < 1e-15
+    assert abs(rule.weights @ rule.points**4 - 1 / 5) > 1e-3
