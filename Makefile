@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 paper: $(STAMP)
-	$(BIN)/python -m ancf.studies.paper2019 --out results/paper
+	$(BIN)/ancf paper --out results/paper
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests examples benchmarks
