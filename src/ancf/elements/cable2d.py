@@ -132,7 +132,7 @@ def _derivatives_into(xi, inv_L, s):
     s[1, 3] = (6.0 * xi - 2.0) * inv_L
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, s):
     """Write the elastic force dU/de into f (8,) and, if with_tangent, d2U/de2 into k (8, 8).
 
