@@ -201,13 +201,16 @@ class _Stepper:
         factorizations = 0
         for it in range(max_iterations + 1):
             fresh = not modified or it == 0
-            s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh else None)
+            final = _likely_final(it, dq_norm, xtol, coefficients)
+            s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh and not final else None)
             r, c = _residual_norms(R, n, coefficients)
             if it == 0 and r > RESTART_RESIDUAL:
                 r, c = _start_at_rest(s.kernel_args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, self.dx, r, c)
             verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
             if verdict != ITERATE:
                 return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
+            if fresh and final:
+                s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data)
             r_prev, r_min = r, min(r_min, r)
             if fresh:
                 try:
@@ -268,6 +271,12 @@ RESTART_RESIDUAL = 1e4
 
 
 @njit(cache=True)
+def _likely_final(it, dq_norm, xtol, coefficients):
+    """After an increment below xtol the next evaluation usually converges: it needs no matrix."""
+    return it > 0 and dq_norm <= xtol * coefficients[5]
+
+
+@njit(cache=True)
 def _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c):
     """Newton's start q1 = q (no motion) instead of q + h v, if its residual is smaller.
 
@@ -323,13 +332,16 @@ def _newton_banded(
     factorizations = 0
     for it in range(max_iterations + 1):
         fresh = not modified or it == 0
-        evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh)
+        final = _likely_final(it, dq_norm, xtol, coefficients)
+        evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh and not final)
         r, c = _residual_norms(R, n, coefficients)
         if it == 0 and r > RESTART_RESIDUAL:
             r, c = _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c)
         verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
         if verdict != ITERATE:
             return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
+        if fresh and final:
+            evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, True)
         r_prev, r_min = r, min(r_min, r)
         if fresh:
             info, ldlt = band_factor_any(B, kl, ku, piv, last, flat_pos, data, definite)
