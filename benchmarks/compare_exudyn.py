@@ -200,7 +200,10 @@ def run_ancf(
         "solve_cpu_time_s": cpu,
         "solve_peak_growth_mib": growth,
         "n_steps": traj.n_steps,
-        "newton_iterations": traj.n_iterations,
+        # every Newton iteration, those of halved (failed) step attempts too: full Newton factorizes
+        # once per iteration, and Trajectory.n_iterations counts the accepted steps' iterations only
+        "newton_iterations": traj.n_factorizations,
+        "newton_iterations_accepted": traj.n_iterations,
         "n_step_reductions": traj.n_step_reductions,
         "reductions": [(float(t), float(h), why) for t, h, why in traj.reductions],
         "n_factorizations": traj.n_factorizations,
@@ -359,7 +362,10 @@ def summarize(runs_a: list[dict], runs_e: list[dict]) -> dict:
 
 def print_table(rows: list[tuple[int, str, dict]]) -> None:
     print()
-    print("Solver time, median of the repeats (wall clock). ratio = Exudyn / ancf (> 1: ancf is faster).")
+    print(
+        "Solver time, median of the repeats (wall clock). ratio = Exudyn / ancf (> 1: ancf is faster). its: every "
+        "Newton iteration, failed (halved) step attempts included; it/st: its per accepted step; steps: ancf/Exudyn"
+    )
     print(
         f"{'el./member':>10} {'total':>6} {'method':<14} {'rep':>3} {'ancf [s]':>9} {'Exudyn [s]':>10} "
         f"{'ratio':>6} | {'ancf ms/it':>10} {'Exu ms/it':>9} {'ratio':>6} | {'ancf it/st':>10} "
@@ -443,6 +449,15 @@ def comparison(sizes, methods, repeats, memory: bool) -> tuple[bool, dict]:
             rows.append((n, m, summarize(a, e)))
             checks.append((n, m, compare_results(a[-1], e[-1], TIP_TOL, STRAIN_TOL)))
     print_table(rows)
+    for key, r in raw.items():
+        red = r["ancf"]["reductions"]
+        if red:
+            count = {}
+            for t, _, why in red:
+                count[(round(t, 6), why)] = count.get((round(t, 6), why), 0) + 1
+            where = ", ".join(f"{t:g} s{f' (x{k})' if k > 1 else ''}: {why}" for (t, why), k in count.items())
+            wasted = r["ancf"]["newton_iterations"] - r["ancf"]["newton_iterations_accepted"]
+            print(f"ancf step halvings, {key} per member: {len(red)} ({wasted} Newton iterations), at t = {where}")
 
     print()
     print(
@@ -545,6 +560,7 @@ def scaling(sizes, methods, repeats, t_end, memory: bool) -> dict:
                 "cpu_s": _med(runs, "solve_cpu_time_s"),
                 "steps": r["n_steps"],
                 "its": r["newton_iterations"],
+                "its_accepted": r["newton_iterations_accepted"],
                 "halvings": r["n_step_reductions"],
                 "ms_per_it": 1e3 * t / r["newton_iterations"],
                 "us_per_el_it": 1e6 * t / r["newton_iterations"] / r["n_elements"],
@@ -560,18 +576,19 @@ def scaling(sizes, methods, repeats, t_end, memory: bool) -> dict:
     print()
     print(
         f"{'el./member':>10} {'elements':>8} {'unknowns':>8} {'method':<14} {'setup [s]':>9} {'solve [s]':>9} "
-        f"{'steps':>5} {'its':>5} {'halv.':>5} {'ms/it':>8} {'us/el/it':>8} {'solve +MiB':>10} {'peak RSS':>9}  "
-        "linear solver"
+        f"{'steps':>5} {'its':>5} {'(acc.)':>6} {'halv.':>5} {'ms/it':>8} {'us/el/it':>8} {'solve +MiB':>10} "
+        f"{'peak RSS':>9}  linear solver"
     )
     for r in rows:
         peak = f"{r['peak_mib']:.0f} MiB" if r.get("peak_mib") else "-"
         print(
             f"{r['n']:>10} {r['elements']:>8} {r['unknowns']:>8} {r['method']:<14} {r['setup_s']:9.3f} "
-            f"{r['solve_s']:9.3f} {r['steps']:>5} {r['its']:>5} {r['halvings']:>5} {r['ms_per_it']:8.3f} "
-            f"{r['us_per_el_it']:8.3f} {r['solve_mib']:10.1f} {peak:>9}  {r['solver']}"
+            f"{r['solve_s']:9.3f} {r['steps']:>5} {r['its']:>5} {r['its_accepted']:>6} {r['halvings']:>5} "
+            f"{r['ms_per_it']:8.3f} {r['us_per_el_it']:8.3f} {r['solve_mib']:10.1f} {peak:>9}  {r['solver']}"
         )
     print(
-        "us/el/it: solve time per element and Newton iteration; solve +MiB: growth of the resident set during the "
+        "its: every Newton iteration (acc.: of the accepted steps); us/el/it: solve time per element and Newton "
+        "iteration; solve +MiB: growth of the resident set during the "
         "solve; peak RSS: of a fresh process running the largest case (import, build and solve)"
     )
     return {"machine": info, "rows": rows}
@@ -613,6 +630,7 @@ def kernel_times(system, traj, t: float) -> dict:
     try:
         import ancf
         from ancf.solvers import generalized_alpha as ga
+        from ancf.solvers import linear
 
         st = ga._Stepper(system, ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON), "auto")
         solver = st.solver
@@ -627,10 +645,26 @@ def kernel_times(system, traj, t: float) -> dict:
             "evaluate R only": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, None)),
         }
         system.evaluate(q, a, lam, scale, beta_p, R, data)
-        out["factor"] = _best_time(lambda: solver.factor(data))
-        out["solve"] = _best_time(lambda: solver.solve(R))
+        label = solver.name + (f", band {solver.bandwidth}" if hasattr(solver, "bandwidth") else "")
+        if isinstance(solver, linear.BandedLU) and hasattr(linear, "band_factor_any"):
+            # as the compiled Newton loop: LDL^T without multipliers (LU if it fails), else LU
+            b, definite, work = solver, system.m == 0, solver.work
+            ldlt = linear.band_factor_any(b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, data, definite)[1]
+
+            def solve():
+                work[:] = R[b.order]
+                linear.band_solve_any(b.B, b.kl, b.ku, b.piv, b.last, ldlt, work)
+
+            out["solve"] = _best_time(solve)
+            out["factor"] = _best_time(
+                lambda: linear.band_factor_any(b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, data, definite)
+            )
+            label = f"banded {'LDL^T' if ldlt else 'LU'}, band {b.bandwidth}"
+        else:
+            out["factor"] = _best_time(lambda: solver.factor(data))
+            out["solve"] = _best_time(lambda: solver.solve(R))
         out = {k: 1e3 * v for k, v in out.items()}
-        out["solver"] = solver.name + (f", band {solver.bandwidth}" if hasattr(solver, "bandwidth") else "")
+        out["solver"] = label
         return out
     except Exception as err:  # internals changed: say so, do not fail the benchmark
         return {"error": repr(err)}
