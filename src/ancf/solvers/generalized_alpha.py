@@ -8,8 +8,9 @@ Arnold & Bruels (2007): with the auxiliary acceleration aa,
 
 and the equations of motion and constraints hold exactly at t + h. Newton solves for q1 and
 lam1 with the exact tangent beta' M + K + (C_q^T lam)_q. The constraint rows and the
-multipliers are scaled by beta' m + k (typical mass and stiffness entries) so that Newton's
-matrix stays well conditioned as h -> 0 (Bottasso, Bauchau & Cardona 2007).
+multipliers are scaled by beta' m + k (typical mass and stiffness entries of the coordinates the
+constraints couple) so that Newton's matrix stays well conditioned as h -> 0 and on fine meshes
+(Bottasso, Bauchau & Cardona 2007).
 Chung-Hulbert parameters from the spectral radius at infinity rho_inf; rho_inf = 1 is the
 trapezoidal rule (no numerical damping).
 """
@@ -128,8 +129,12 @@ class _Stepper:
         K0 = np.zeros(system.pattern.nnz)
         system.elastic(system.q0, np.zeros(N), K0)
         csr = system.csr
-        self.k_typical = float(np.abs(csr(K0).diagonal()[:n]).mean())
-        self.m_typical = float(np.abs(csr(system.mass_data).diagonal()[:n]).mean())
+        # typical stiffness and mass of the coordinates the constraints couple (all, without
+        # constraints): the scale of the constraint rows and multipliers
+        dofs = np.unique(constraint_dofs(system.cmap))
+        dofs = dofs[dofs >= 0] if dofs.size else np.arange(n)
+        self.k_typical = float(np.abs(csr(K0).diagonal()[dofs]).mean())
+        self.m_typical = float(np.abs(csr(system.mass_data).diagonal()[dofs]).mean())
         extent = np.ptp(system.mesh.node_xy, axis=0).max()
         self.x_scale = 1.0 + extent
         self.Ma = np.empty(n)
@@ -325,8 +330,7 @@ def _newton_banded(
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
     n = q1.shape[0]
-    definite = R.shape[0] == n  # no multipliers: LDL^T without pivoting (LU if it fails)
-    ldlt = False
+    ldlt = False  # Newton's matrix is symmetric: LDL^T without pivoting, LU if that fails
     beta_p, scale = coefficients[0], coefficients[3]
     dq_norm = r_min = r_prev = np.inf
     factorizations = 0
@@ -344,7 +348,7 @@ def _newton_banded(
             evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, True)
         r_prev, r_min = r, min(r_min, r)
         if fresh:
-            info, ldlt = band_factor_any(B, kl, ku, piv, last, flat_pos, data, definite)
+            info, ldlt = band_factor_any(B, kl, ku, piv, last, flat_pos, data)
             if info != 0 or not band_pivot_ratio(B, kl) > 1e-20:
                 return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
             factorizations += 1

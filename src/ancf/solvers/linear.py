@@ -124,9 +124,10 @@ def band_solve(B, kl, ku, piv, last, b):
 def band_ldlt(B, kl, ku):
     """A = U^T D U of a symmetric band matrix without pivoting, in the upper part of B (D on the diagonal).
 
-    Half the work of band_factor. Returns False, with B spoilt, when a pivot is tiny: then LU is
-    needed (saddle-point matrices of constraints, measured: LDL^T without pivoting loses too much
-    accuracy there on fine meshes).
+    Half the work of band_factor. Also for the saddle-point matrices of constraints, since each
+    multiplier comes after the coordinates it couples (its pivot is then the Schur complement)
+    and its row is scaled like those coordinates. Returns False, with B spoilt, when a pivot is
+    tiny: then LU is needed.
     """
     N = B.shape[0]
     big = 0.0
@@ -167,17 +168,15 @@ def band_ldlt_solve(B, kl, ku, b):
 
 
 @njit(cache=True)
-def band_factor_any(B, kl, ku, piv, last, flat_pos, data, definite):
-    """Fill B with the symmetric matrix data and factor it: LDL^T if `definite` (no multipliers:
-    the matrix is almost always positive definite) unless it meets a tiny pivot, else LU.
+def band_factor_any(B, kl, ku, piv, last, flat_pos, data):
+    """Fill B with the symmetric matrix data and factor it: LDL^T, or LU if LDL^T meets a tiny pivot.
 
     Returns (0 or the LU's zero-pivot info, whether the factor is LDL^T).
     """
     band_fill(B, flat_pos, data)
-    if definite:
-        if band_ldlt(B, kl, ku):
-            return 0, True
-        band_fill(B, flat_pos, data)
+    if band_ldlt(B, kl, ku):
+        return 0, True
+    band_fill(B, flat_pos, data)
     return band_factor(B, kl, ku, piv, last), False
 
 
