@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import cProfile
+import inspect
 import json
 import math
 import os
@@ -157,7 +158,9 @@ def linear_solver_name(system) -> str:
         from ancf.solvers.linear import choose_solver
 
         s = choose_solver(system.pattern, system.n, constraint_dofs(system.cmap))
-        return s.name + (f" (band {s.bandwidth})" if hasattr(s, "bandwidth") else "")
+        if hasattr(s, "bandwidth"):  # the compiled Newton loop factors it by LDL^T or LU (--profile says which)
+            return f"banded, band {s.bandwidth}"
+        return s.name
     except Exception:  # the internals may change; this is only a label
         return "?"
 
@@ -565,6 +568,7 @@ def scaling(sizes, methods, repeats, t_end, memory: bool) -> dict:
                 "ms_per_it": 1e3 * t / r["newton_iterations"],
                 "us_per_el_it": 1e6 * t / r["newton_iterations"] / r["n_elements"],
                 "solver": runs[0]["linear_solver"],
+                "reductions": r["reductions"],
                 "solve_mib": _max_growth(runs),
             }
             if memory and n == max(sizes):
@@ -586,6 +590,14 @@ def scaling(sizes, methods, repeats, t_end, memory: bool) -> dict:
             f"{r['solve_s']:9.3f} {r['steps']:>5} {r['its']:>5} {r['its_accepted']:>6} {r['halvings']:>5} "
             f"{r['ms_per_it']:8.3f} {r['us_per_el_it']:8.3f} {r['solve_mib']:10.1f} {peak:>9}  {r['solver']}"
         )
+    for r in rows:
+        if r["reductions"]:
+            times = sorted({round(t, 6) for t, _, _ in r["reductions"]})
+            whys = sorted({why for _, _, why in r["reductions"]})
+            print(
+                f"ancf step halvings, {r['n']}/{r['method']}: {len(r['reductions'])} at t = "
+                f"{', '.join(f'{t:g}' for t in times)} s: {'; '.join(whys)}"
+            )
     print(
         "its: every Newton iteration (acc.: of the accepted steps); us/el/it: solve time per element and Newton "
         "iteration; solve +MiB: growth of the resident set during the "
@@ -647,18 +659,20 @@ def kernel_times(system, traj, t: float) -> dict:
         system.evaluate(q, a, lam, scale, beta_p, R, data)
         label = solver.name + (f", band {solver.bandwidth}" if hasattr(solver, "bandwidth") else "")
         if isinstance(solver, linear.BandedLU) and hasattr(linear, "band_factor_any"):
-            # as the compiled Newton loop: LDL^T without multipliers (LU if it fails), else LU
-            b, definite, work = solver, system.m == 0, solver.work
-            ldlt = linear.band_factor_any(b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, data, definite)[1]
+            # as the compiled Newton loop: LDL^T, LU if that meets a tiny pivot
+            b, work = solver, solver.work
+            values = dict(B=b.B, kl=b.kl, ku=b.ku, piv=b.piv, last=b.last, flat_pos=b.flat_pos, data=data)
+            values["definite"] = system.m == 0  # an earlier version tried LDL^T only without multipliers
+            params = inspect.signature(linear.band_factor_any.py_func).parameters
+            fargs = [values[p] for p in params]
+            ldlt = linear.band_factor_any(*fargs)[1]
 
             def solve():
                 work[:] = R[b.order]
                 linear.band_solve_any(b.B, b.kl, b.ku, b.piv, b.last, ldlt, work)
 
             out["solve"] = _best_time(solve)
-            out["factor"] = _best_time(
-                lambda: linear.band_factor_any(b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, data, definite)
-            )
+            out["factor"] = _best_time(lambda: linear.band_factor_any(*fargs))
             label = f"banded {'LDL^T' if ldlt else 'LU'}, band {b.bandwidth}"
         else:
             out["factor"] = _best_time(lambda: solver.factor(data))
