@@ -109,6 +109,7 @@ def run_exudyn(
     n_threads: int = 1,
     fast: bool = True,
     verbose: int = 0,
+    show_timing: bool = False,
     before_solve=None,
 ) -> dict:
     """Build the stepped straight beam in Exudyn, integrate it, return timings and results.
@@ -243,7 +244,7 @@ def run_exudyn(
     ss.parallel.numberOfThreads = n_threads
     ss.solution.file.write = False
     ss.solution.sensors.writePeriod = 0.5 * h  # every step
-    ss.show.computationTime = False
+    ss.show.computationTime = show_timing  # Exudyn prints its own timer breakdown after the solve
     ss.show.statistics = False
     setup = time.perf_counter() - t_setup
     if before_solve is not None:
@@ -322,7 +323,12 @@ def main(argv=None):
     ap.add_argument("--unweighted", action="store_true", help="weightTolerancePerCoordinate=False")
     ap.add_argument("--integration", type=int, default=2, help="useReducedOrderIntegration (0, 1, 2)")
     ap.add_argument("--no-fast", action="store_true", help="use exudynCPP instead of exudynCPPfast")
+    ap.add_argument(
+        "--timers", action="store_true", help="print Exudyn's CPU-time breakdown (needs exudynCPP: implies --no-fast)"
+    )
     a = ap.parse_args(argv)
+    if a.timers:
+        a.no_fast = True
     exu = import_exudyn(not a.no_fast)
     print(f"Exudyn {exu.config.Version()} ({exudyn_module_name()}), Python {sys.version.split()[0]}")
     print(
@@ -346,6 +352,8 @@ def main(argv=None):
                 compute_initial_accelerations=a.init_acc,
                 adaptive_step=a.adaptive,
                 fast=not a.no_fast,
+                show_timing=a.timers,
+                verbose=1 if a.timers else 0,
             )
             its = r["newton_iterations"] or 0
             head = f"{m:<14} {n:>5} {r['n_ode2']:>6} {r['setup_time_s']:8.3f} {r['solve_wall_time_s']:8.3f}"
