@@ -170,11 +170,11 @@ class _Stepper:
         beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
         gamma_p = gamma / (beta * h)
         scale = beta_p * self.m_typical + self.k_typical
-        # predictor q1 = q + h v: extrapolating the accelerations instead fails on fine meshes,
-        # whose consistent initial accelerations are spiky near the supports
-        aa1 = -(0.5 - beta) / beta * aa
-        a1 = ((1.0 - am) * aa1 + am * aa - af * a) / (1.0 - af)
-        q1 = q + h * v
+        # predictor: constant acceleration (on fine meshes, where this is far off after a spiky
+        # start, Newton restarts from rest: _start_at_rest)
+        a1 = a.copy()
+        aa1 = (a - am * aa) / (1.0 - am)
+        q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
         v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
         lam_hat = lam / scale
         self.Ma[:] = 0.0
@@ -283,10 +283,11 @@ def _likely_final(it, dq_norm, xtol, coefficients):
 
 @njit(cache=True)
 def _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c):
-    """Newton's start q1 = q (no motion) instead of q + h v, if its residual is smaller.
+    """Newton's start q1 = q (no motion) instead of the predictor, if its residual is smaller.
 
-    Fine meshes start with spiky consistent accelerations near supports; the velocities of the
-    first steps inherit them, and q + h v can then be so far off that Newton diverges.
+    Fine meshes start with spiky consistent accelerations near supports; the first steps'
+    velocities and accelerations inherit them, and the predictor can then be so far off that
+    Newton diverges.
     Returns the residual norms at the start kept (R and data hold its residual and matrix).
     """
     n = q1.shape[0]
