@@ -752,6 +752,7 @@ def profile(sizes, methods) -> dict:
             continue
         total = k["evaluate"] + k["factor"] + k["solve"]
         per_it = 1e3 * plain["solve_wall_time_s"] / plain["newton_iterations"]
+        out[f"{n}/{m}"]["measured_ms_per_it"] = per_it
         print(
             f"{n:>10} {m:<14} {k['evaluate']:9.4f} {k['evaluate R only']:8.4f} {k['factor']:8.4f} {k['solve']:8.4f} "
             f"{total:8.4f} {per_it:9.4f} {100 * k['evaluate'] / total:8.1f}% {100 * k['factor'] / total:6.1f}% "
