@@ -127,15 +127,17 @@ def differences() -> list[str]:
         "a tighter Exudyn test stalls at its round-off floor at 2048 elements per member (the unweighted 2-norm "
         "at 1e-10 fails at t = 0.39 s), and Exudyn's default residualMode=0 tests the unscaled residual, whose "
         "round-off floor grows with the mesh",
-        "predictor: ancf q1 = q + h v (constant velocity); Exudyn its own generalized-alpha predictor",
+        "predictor: ancf constant acceleration (Newton restarts from q1 = q when that is far off); "
+        "Exudyn its own generalized-alpha predictor",
         "integration rule: the same; ancf 'lobatto' = Exudyn useReducedOrderIntegration=2 "
         "(axial 3-point Lobatto, bending 2-point Gauss)",
         "strain measure in the element: ancf Green-Lagrange (|r'|^2 - 1)/2, Exudyn |r'| - 1 (differ by eps^2/2, "
         "~3e-11 here); both use the curvature (r' x r'')/|r'|^2. The compared joint strains are Green-Lagrange "
         "strains of the node slopes at B in both codes",
         "slope constraint (method C): ancf r'_L x r'_R = 0, Exudyn JointGeneric (r'_L x r'_R)/(|r'_L||r'_R|) = 0",
-        "linear solver: ancf banded LU (LAPACK gbtrf) for these chains, chosen once; Exudyn EigenSparse "
-        "(reuseAnalyzedPattern=True), one thread; Exudyn's fast module (exudynCPPfast, no range checks)",
+        "linear solver: ancf banded LDL^T (LU if it meets a tiny pivot), compiled, for these chains; "
+        "Exudyn EigenSparse (reuseAnalyzedPattern=True), one thread; Exudyn's fast module "
+        "(exudynCPPfast, no range checks)",
         "energy check: ancf evaluates the energy after every step (it halves steps that create energy); "
         "Exudyn evaluates 5 sensors every step",
     ]
