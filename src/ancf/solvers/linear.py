@@ -201,9 +201,10 @@ def band_pivot_ratio(B, kl):
 
 
 class BandedLU:
-    """LU with partial pivoting of a banded matrix (compiled), the unknowns renumbered by `order`."""
+    """Banded LDL^T (LU with partial pivoting where that fails) of a symmetric matrix with a fixed
+    pattern, the unknowns renumbered by `order`; its arrays also serve the compiled Newton loop."""
 
-    name = "banded LU"
+    name = "banded LDL^T/LU"
 
     def __init__(self, pattern, order: np.ndarray):
         N = pattern.N
@@ -219,14 +220,14 @@ class BandedLU:
         self.piv = np.zeros(N, dtype=np.int64)
         self.last = np.zeros(N, dtype=np.int64)
         self.work = np.zeros(N)
+        self._ldlt = False
 
     @property
     def bandwidth(self) -> int:
         return self.kl + self.ku + 1
 
     def factor(self, data: np.ndarray) -> None:
-        band_fill(self.B, self.flat_pos, data)
-        info = band_factor(self.B, self.kl, self.ku, self.piv, self.last)
+        info, self._ldlt = band_factor_any(self.B, self.kl, self.ku, self.piv, self.last, self.flat_pos, data)
         if info != 0:
             raise SingularMatrixError(f"zero pivot at unknown {int(self.order[info - 1])}")
         ratio = band_pivot_ratio(self.B, self.kl)
@@ -235,7 +236,7 @@ class BandedLU:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         w = rhs[self.order]
-        band_solve(self.B, self.kl, self.ku, self.piv, self.last, w)
+        band_solve_any(self.B, self.kl, self.ku, self.piv, self.last, self._ldlt, w)
         return w[self.inverse]
 
 
