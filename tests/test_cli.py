@@ -64,6 +64,10 @@ def test_help_explains_the_commands():
     assert run.returncode == 0
     for text in ("results.h5", "summary.json", "shape.pvd", "--t-end", "--out DIR", "ParaView"):
         assert text in run.stdout
+    paper = ancf_cli("paper", "--help")
+    assert paper.returncode == 0
+    for text in ("joint_strains.csv", "report.md", "--quick", "results/paper"):
+        assert text in paper.stdout
 
 
 def test_static_run_prints_the_joint_strains(static_run):
