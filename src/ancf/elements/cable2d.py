@@ -60,65 +60,6 @@ def shape_functions(xi, L, S):
 
 
 @njit(cache=True, inline="always")
-def shape_derivatives(xi, L, d1, d2):
-    """Write dS/ds into d1 (4,) and d2S/ds2 into d2 (4,) at xi = s/L."""
-    xi2 = xi * xi
-    d1[0] = (-6.0 * xi + 6.0 * xi2) / L
-    d1[1] = 1.0 - 4.0 * xi + 3.0 * xi2
-    d1[2] = (6.0 * xi - 6.0 * xi2) / L
-    d1[3] = 3.0 * xi2 - 2.0 * xi
-    d2[0] = (-6.0 + 12.0 * xi) / (L * L)
-    d2[1] = (-4.0 + 6.0 * xi) / L
-    d2[2] = (6.0 - 12.0 * xi) / (L * L)
-    d2[3] = (6.0 * xi - 2.0) / L
-
-
-@njit(cache=True, inline="always")
-def _interpolate(e, d, out):
-    """out = sum_n d[n] * e[2n:2n+2], the interpolated 2-vector."""
-    out[0] = d[0] * e[0] + d[1] * e[2] + d[2] * e[4] + d[3] * e[6]
-    out[1] = d[0] * e[1] + d[1] * e[3] + d[2] * e[5] + d[3] * e[7]
-
-
-@njit(cache=True)
-def strain_curvature(e, L, xi, out):
-    """Write [eps, kappa, |r'|] at xi = s/L of an element with coordinates e into out (3,)."""
-    d1 = np.empty(4)
-    d2 = np.empty(4)
-    a = np.empty(2)
-    b = np.empty(2)
-    shape_derivatives(xi, L, d1, d2)
-    _interpolate(e, d1, a)
-    _interpolate(e, d2, b)
-    n = a[0] * a[0] + a[1] * a[1]
-    out[0] = 0.5 * (n - 1.0)
-    out[1] = (a[0] * b[1] - a[1] * b[0]) / n
-    out[2] = np.sqrt(n)
-
-
-@njit(cache=True)
-def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
-    """Strain energy of one element; scratch is a (4, 4) work array."""
-    d1 = scratch[0]
-    d2 = scratch[1]
-    a = scratch[2, :2]
-    b = scratch[3, :2]
-    U = 0.0
-    for p in range(ax_xi.shape[0]):
-        shape_derivatives(ax_xi[p], L, d1, d2)
-        _interpolate(e, d1, a)
-        eps = 0.5 * (a[0] * a[0] + a[1] * a[1] - 1.0)
-        U += 0.5 * ax_w[p] * L * EA * eps * eps
-    for p in range(bd_xi.shape[0]):
-        shape_derivatives(bd_xi[p], L, d1, d2)
-        _interpolate(e, d1, a)
-        _interpolate(e, d2, b)
-        kappa = (a[0] * b[1] - a[1] * b[0]) / (a[0] * a[0] + a[1] * a[1])
-        U += 0.5 * bd_w[p] * L * EI * kappa * kappa
-    return U
-
-
-@njit(cache=True, inline="always")
 def _derivatives_into(xi, inv_L, s):
     """dS/ds into s[0, :4] and d2S/ds2 into s[1, :4] (indexing, not views; no divisions)."""
     xi2 = xi * xi
@@ -130,6 +71,46 @@ def _derivatives_into(xi, inv_L, s):
     s[1, 1] = (-4.0 + 6.0 * xi) * inv_L
     s[1, 2] = (6.0 - 12.0 * xi) * inv_L * inv_L
     s[1, 3] = (6.0 * xi - 2.0) * inv_L
+
+
+@njit(cache=True, inline="always")
+def _r_derivatives(e, s):
+    """r' = (a0, a1) and r'' = (b0, b1) of element coordinates e, from the shape derivatives in s."""
+    a0 = s[0, 0] * e[0] + s[0, 1] * e[2] + s[0, 2] * e[4] + s[0, 3] * e[6]
+    a1 = s[0, 0] * e[1] + s[0, 1] * e[3] + s[0, 2] * e[5] + s[0, 3] * e[7]
+    b0 = s[1, 0] * e[0] + s[1, 1] * e[2] + s[1, 2] * e[4] + s[1, 3] * e[6]
+    b1 = s[1, 0] * e[1] + s[1, 1] * e[3] + s[1, 2] * e[5] + s[1, 3] * e[7]
+    return a0, a1, b0, b1
+
+
+@njit(cache=True)
+def strain_curvature(e, L, xi, out):
+    """Write [eps, kappa, |r'|] at xi = s/L of an element with coordinates e into out (3,)."""
+    s = np.empty((2, 4))
+    _derivatives_into(xi, 1.0 / L, s)
+    a0, a1, b0, b1 = _r_derivatives(e, s)
+    n = a0 * a0 + a1 * a1
+    out[0] = 0.5 * (n - 1.0)
+    out[1] = (a0 * b1 - a1 * b0) / n
+    out[2] = np.sqrt(n)
+
+
+@njit(cache=True)
+def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
+    """Strain energy of one element; scratch is a (2, 4) or larger work array."""
+    inv_L = 1.0 / L
+    U = 0.0
+    for p in range(ax_xi.shape[0]):
+        _derivatives_into(ax_xi[p], inv_L, scratch)
+        a0, a1, _, _ = _r_derivatives(e, scratch)
+        eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
+        U += 0.5 * ax_w[p] * L * EA * eps * eps
+    for p in range(bd_xi.shape[0]):
+        _derivatives_into(bd_xi[p], inv_L, scratch)
+        a0, a1, b0, b1 = _r_derivatives(e, scratch)
+        kappa = (a0 * b1 - a1 * b0) / (a0 * a0 + a1 * a1)
+        U += 0.5 * bd_w[p] * L * EI * kappa * kappa
+    return U
 
 
 @njit(cache=True, inline="always")
@@ -149,8 +130,7 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, s)
     # axial term: eps = (a.a - 1)/2 with a = r', deps/de_(2n+c) = d1[n] a[c]
     for p in range(ax_xi.shape[0]):
         _derivatives_into(ax_xi[p], inv_L, s)
-        a0 = s[0, 0] * e[0] + s[0, 1] * e[2] + s[0, 2] * e[4] + s[0, 3] * e[6]
-        a1 = s[0, 0] * e[1] + s[0, 1] * e[3] + s[0, 2] * e[5] + s[0, 3] * e[7]
+        a0, a1, _, _ = _r_derivatives(e, s)
         eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
         wt = ax_w[p] * L * EA
         for n in range(4):
@@ -173,10 +153,7 @@ def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, s)
     # bending term: kappa = c / nn with c = a x b (b = r''), nn = a.a
     for p in range(bd_xi.shape[0]):
         _derivatives_into(bd_xi[p], inv_L, s)
-        a0 = s[0, 0] * e[0] + s[0, 1] * e[2] + s[0, 2] * e[4] + s[0, 3] * e[6]
-        a1 = s[0, 0] * e[1] + s[0, 1] * e[3] + s[0, 2] * e[5] + s[0, 3] * e[7]
-        b0 = s[1, 0] * e[0] + s[1, 1] * e[2] + s[1, 2] * e[4] + s[1, 3] * e[6]
-        b1 = s[1, 0] * e[1] + s[1, 1] * e[3] + s[1, 2] * e[5] + s[1, 3] * e[7]
+        a0, a1, b0, b1 = _r_derivatives(e, s)
         nn = a0 * a0 + a1 * a1
         c = a0 * b1 - a1 * b0
         inv = 1.0 / nn
