@@ -308,9 +308,9 @@ def assemble_slope_constraints(
                 R[dk] += scale * lam[i] * g[2 + a]
         if with_tangent:
             for a in range(4):
-                if jac_pos[i, 0, a] >= 0:
-                    data[jac_pos[i, 0, a]] += scale * g[a]
-                    data[jac_pos[i, 1, a]] += scale * g[a]
+                for side in range(2):  # each of the pair may be -1 (a fixed coordinate, or storage of one triangle)
+                    if jac_pos[i, side, a] >= 0:
+                        data[jac_pos[i, side, a]] += scale * g[a]
             # d2C/(dr'_k dr'_j) = J A = [[s, c], [-c, s]]; in reduced slots T_k^T J A T_j
             for a in range(2):
                 for b in range(2):
@@ -319,10 +319,9 @@ def assemble_slope_constraints(
                         tk = T[nk, 1, x, a]
                         v += tk * ((s if x == 0 else -c) * T[nj, 1, 0, b] + (c if x == 0 else s) * T[nj, 1, 1, b])
                     v *= scale * lam[i]
-                    p = hess_pos[i, 2 + a, b]
-                    if p >= 0:
-                        data[p] += v
-                        data[hess_pos[i, b, 2 + a]] += v
+                    for p in (hess_pos[i, 2 + a, b], hess_pos[i, b, 2 + a]):
+                        if p >= 0:
+                            data[p] += v
 
 
 def slope_constraint_values(cmap: CoordinateMap, q: np.ndarray) -> np.ndarray:

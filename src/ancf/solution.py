@@ -10,7 +10,7 @@ from ancf.system import System
 
 @dataclass
 class StepRecord:
-    """Per accepted step: end time, step size, Newton iterations, final relative residual."""
+    """Per accepted step: end time, step size, Newton iterations, relative residual at the last evaluation."""
 
     t: list[float] = field(default_factory=list)
     h: list[float] = field(default_factory=list)

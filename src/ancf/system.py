@@ -77,15 +77,31 @@ class System:
         self.external_force = self.assembler.reduce_vector(self.element_loads) + self._point_loads()
         self.mass = self.pattern.csr(self.mass_data)[: self.n, : self.n]  # M alone, for products M a
         self.mass.eliminate_zeros()
+        self.kernel_args = self._kernel_args(self.mass_data, self.assembler.kpos, self._jac_pos, self._hess_pos)
+
+    def _kernel_args(self, mass_data, kpos, jac_pos, hess_pos) -> tuple:
+        """The arguments of `evaluate` with Newton's matrix stored as mass_data and the positions say."""
         c, m, ig = self.cmap, self.mesh, self.integration
         cons = c.constraints
-        self.kernel_args = (
-            self.external_force, self.mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
+        return (
+            self.external_force, mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
             c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
             ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
-            self.assembler.kpos, self.assembler.identity, np.zeros((22, 8)),
-            cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, self._jac_pos, self._hess_pos,
+            kpos, self.assembler.identity, np.zeros((22, 8)),
+            cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, jac_pos, hess_pos,
         )  # fmt: skip
+
+    def kernel_args_for(self, positions: np.ndarray, size: int) -> tuple:
+        """kernel_args for a matrix stored elsewhere: the entry at data[p] of the CSR pattern goes
+        to position positions[p] of an array of `size` (dropped where -1), e.g. a band solver's."""
+
+        def moved(pos):
+            return np.where(pos >= 0, positions[pos], -1)
+
+        mass = np.zeros(size)
+        keep = positions >= 0
+        mass[positions[keep]] = self.mass_data[keep]
+        return self._kernel_args(mass, moved(self.assembler.kpos), moved(self._jac_pos), moved(self._hess_pos))
 
     @property
     def q0(self) -> np.ndarray:

@@ -29,7 +29,9 @@ from ancf.solvers.linear import (
     BandedLU,
     SingularMatrixError,
     SparseLU,
-    band_factor_any,
+    band_factor,
+    band_from_upper,
+    band_ldlt,
     band_pivot_ratio,
     band_solve_any,
     choose_solver,
@@ -69,10 +71,13 @@ class GeneralizedAlpha:
 class Newton:
     """Newton settings of a step.
 
-    A step converges when the last increment (max norm) is below xtol times 1 + the structure's
-    size, the constraint residual |C| (slopes, dimensionless) below xtol, and the residual norm,
-    relative to the larger of |F_ext| and |M a|, below rtol or at its round-off floor (no longer
-    decreasing). modified: reuse one factorization for all iterations of a step.
+    A step converges as soon as Newton's estimate of the error left in q, theta / (1 - theta)
+    max|dq_k| with the contraction theta = max|dq_k| / max|dq_k-1| < 1 (Hairer & Wanner, Solving
+    ODEs II, IV.8), is below xtol times 1 + the structure's size. Otherwise it converges at an
+    evaluation where the last increment is below that bound, the constraint residual |C| (slopes,
+    dimensionless) below xtol, and the residual norm, relative to the larger of |F_ext| and |M a|,
+    below rtol or at its round-off floor (no longer decreasing).
+    modified: reuse one factorization for all iterations of a step.
     """
 
     rtol: float = 1e-8
@@ -125,6 +130,8 @@ class _Stepper:
         self.R = np.empty(N)
         self.data = np.empty(system.pattern.nnz)
         self.solver = choose_solver(system.pattern, n, constraint_dofs(system.cmap), linear_solver)
+        if isinstance(self.solver, BandedLU):  # Newton's matrix assembled straight into the band
+            self.band_args = system.kernel_args_for(self.solver.upper_pos, self.solver.U.size)
         self.n_factorizations = 0
         K0 = np.zeros(system.pattern.nnz)
         system.elastic(system.q0, np.zeros(N), K0)
@@ -186,8 +193,8 @@ class _Stepper:
         if isinstance(self.solver, BandedLU):
             b = self.solver
             verdict, it, r, worst, factorizations = _newton_banded(
-                s.kernel_args, *state, q, coefficients, *settings, self.R, self.data,
-                b.B, b.kl, b.ku, b.piv, b.last, b.flat_pos, b.order, b.work, self.dx,
+                self.band_args, *state, q, coefficients, *settings, self.R,
+                b.U, b.B, b.kl, b.ku, b.piv, b.last, b.order, b.work, self.dx,
             )  # fmt: skip
         else:
             verdict, it, r, worst, factorizations = self._newton_python(state, q, coefficients, settings)
@@ -223,7 +230,9 @@ class _Stepper:
                 except SingularMatrixError:
                     return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
                 factorizations += 1
-            dq_norm = _apply_increment(self.solver.solve(R), q1, v1, a1, aa1, lam_hat, coefficients, n)
+            dq_prev, dq_norm = dq_norm, _apply_increment(self.solver.solve(R), q1, v1, a1, aa1, lam_hat, coefficients, n)
+            if _error_estimate_small(it, dq_norm, dq_prev, xtol, coefficients):
+                return CONVERGED, it + 1, r, 0, factorizations
         raise AssertionError("unreachable: _verdict stops at max_iterations")
 
 
@@ -270,6 +279,15 @@ def _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, x_scale, max_iteratio
     if r > 1e6 * min(r_min, r):
         return DIVERGES
     return ITERATE
+
+
+@njit(cache=True)
+def _error_estimate_small(it, dq_norm, dq_prev, xtol, coefficients):
+    """Newton's error estimate after increment it (from 1 on): theta / (1 - theta) max|dq| <= xtol (1 + size)."""
+    if it == 0 or not dq_norm < dq_prev:
+        return False
+    theta = dq_norm / dq_prev
+    return theta / (1.0 - theta) * dq_norm <= xtol * coefficients[5]
 
 
 RESTART_RESIDUAL = 1e4
@@ -326,11 +344,16 @@ def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
 
 @njit(cache=True)
 def _newton_banded(
-    args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R, data,
-    B, kl, ku, piv, last, flat_pos, order, work, dx,
+    args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R,
+    U, B, kl, ku, piv, last, order, work, dx,
 ):  # fmt: skip
-    """Newton's loop of one step, compiled, with the banded LU; returns verdict, iterations, r, worst, LUs."""
+    """Newton's loop of one step, compiled, with the banded solver; returns verdict, iterations, r, worst, LUs.
+
+    args are the System's kernel_args_for the band U, so evaluate writes Newton's matrix into U.
+    """
     n = q1.shape[0]
+    N = R.shape[0]
+    data = U.reshape(-1)
     ldlt = False  # Newton's matrix is symmetric: LDL^T without pivoting, LU if that fails
     beta_p, scale = coefficients[0], coefficients[3]
     dq_norm = r_min = r_prev = np.inf
@@ -349,16 +372,24 @@ def _newton_banded(
             evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, True)
         r_prev, r_min = r, min(r_min, r)
         if fresh:
-            info, ldlt = band_factor_any(B, kl, ku, piv, last, flat_pos, data)
-            if info != 0 or not band_pivot_ratio(B, kl) > 1e-20:
+            ldlt, info = band_ldlt(U), 0
+            if not ldlt:  # the failed LDL^T spoilt U: assemble again, LU with pivoting
+                evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, True)
+                band_from_upper(U, B, kl)
+                info = band_factor(B, kl, ku, piv, last)
+            ratio = band_pivot_ratio(U[:N], 0) if ldlt else band_pivot_ratio(B, kl)
+            if info != 0 or not ratio > 1e-20:
                 return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
             factorizations += 1
-        for i in range(order.shape[0]):
+        for i in range(N):
             work[i] = R[order[i]]
-        band_solve_any(B, kl, ku, piv, last, ldlt, work)
-        for i in range(order.shape[0]):
+        work[N:] = 0.0
+        band_solve_any(U, B, kl, ku, piv, last, ldlt, work)
+        for i in range(N):
             dx[order[i]] = work[i]
-        dq_norm = _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
+        dq_prev, dq_norm = dq_norm, _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
+        if _error_estimate_small(it, dq_norm, dq_prev, xtol, coefficients):
+            return CONVERGED, it + 1, r, 0, factorizations
     return MAX_ITERATIONS, max_iterations, r_prev, 0, factorizations
 
 

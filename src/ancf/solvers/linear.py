@@ -1,8 +1,9 @@
 """Direct solves of Newton's matrix, which may be indefinite (compression, multipliers).
 
-The factorization is chosen once per system: banded LU (compiled, partial pivoting) when the
-unknowns can be ordered into a narrow band, as for chains of members with the
-multipliers placed next to the coordinates they couple; sparse LU (SuperLU) otherwise.
+The factorization is chosen once per system: banded LDL^T (compiled; LU with partial pivoting
+when LDL^T meets a tiny pivot) when the unknowns can be ordered into a narrow band, as for
+chains of members with the multipliers placed next to the coordinates they couple; sparse LU
+(SuperLU) otherwise.
 """
 
 import warnings
@@ -46,15 +47,6 @@ class SparseLU:
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
         return self._lu.solve(rhs)
-
-
-@njit(cache=True)
-def band_fill(B, flat_pos, data):
-    """Scatter CSR data into the row-band array B (zeroed first)."""
-    B[:, :] = 0.0
-    Bf = B.ravel()
-    for p in range(data.shape[0]):
-        Bf[flat_pos[p]] = data[p]
 
 
 @njit(cache=True)
@@ -121,88 +113,126 @@ def band_solve(B, kl, ku, piv, last, b):
 
 
 @njit(cache=True)
-def band_ldlt(B, kl, ku):
-    """A = U^T D U of a symmetric band matrix without pivoting, in the upper part of B (D on the diagonal).
-
-    Half the work of band_factor. Also for the saddle-point matrices of constraints, since each
-    multiplier comes after the coordinates it couples (its pivot is then the Schur complement)
-    and its row is scaled like those coordinates. Returns False, with B spoilt, when a pivot is
-    tiny: then LU is needed.
-    """
-    N = B.shape[0]
+def _ldlt(U, w):
+    """U^T D U of the symmetric band matrix in U (see band_ldlt) for the half-bandwidth w."""
+    N = U.shape[0] - w
     big = 0.0
     for k in range(N):
-        big = max(big, abs(B[k, kl]))
+        big = max(big, abs(U[k, 0]))
     for k in range(N):
-        d = B[k, kl]
+        d = U[k, 0]
         if not abs(d) > 1e-13 * big:
             return False
         inv = 1.0 / d
-        right = min(N - 1, k + ku)
-        for r in range(k + 1, right + 1):
-            u = B[k, r - k + kl] * inv
-            if u != 0.0:
-                for c in range(r, right + 1):
-                    B[r, c - r + kl] -= u * B[k, c - k + kl]
-        for c in range(k + 1, right + 1):
-            B[k, c - k + kl] *= inv
+        for j in range(1, w + 1):
+            u = U[k, j] * inv
+            for c in range(w + 1 - j):
+                U[k + j, c] -= u * U[k, j + c]
+        for j in range(1, w + 1):
+            U[k, j] *= inv
     return True
 
 
 @njit(cache=True)
-def band_ldlt_solve(B, kl, ku, b):
-    """Solve U^T D U x = b in place with the factor of band_ldlt."""
-    N = B.shape[0]
+def _ldlt_solve(U, w, b):
+    """Solve U^T D U x = b in place (b padded like U) for the half-bandwidth w."""
+    N = U.shape[0] - w
     for k in range(N):
         v = b[k]
-        if v != 0.0:
-            for c in range(k + 1, min(N - 1, k + ku) + 1):
-                b[c] -= B[k, c - k + kl] * v
+        for j in range(1, w + 1):
+            b[k + j] -= U[k, j] * v
     for k in range(N):
-        b[k] /= B[k, kl]
+        b[k] /= U[k, 0]
     for k in range(N - 1, -1, -1):
         v = b[k]
-        for c in range(k + 1, min(N - 1, k + ku) + 1):
-            v -= B[k, c - k + kl] * b[c]
+        for j in range(1, w + 1):
+            v -= U[k, j] * b[k + j]
         b[k] = v
 
 
+# Half-bandwidths compiled as constants, which lets LLVM unroll the inner loops (3x faster):
+# 7 for a chain of nodes with 4 coordinates each, 10 with a multiplier between two nodes.
 @njit(cache=True)
-def band_factor_any(B, kl, ku, piv, last, flat_pos, data):
-    """Fill B with the symmetric matrix data and factor it: LDL^T, or LU if LDL^T meets a tiny pivot.
+def band_ldlt(U):
+    """A = U^T D U without pivoting, in place, of a symmetric band matrix in upper-band storage.
 
-    Returns (0 or the LU's zero-pivot info, whether the factor is LDL^T).
+    Row i of U holds A[i, i .. i + w], w = U.shape[1] - 1, and U has w zero rows of padding
+    after the N of the matrix. D ends on the diagonal. Also for the saddle-point matrices of
+    constraints, since each multiplier comes after the coordinates it couples (its pivot is then
+    the Schur complement) and its row is scaled like those coordinates. Returns False, with U
+    spoilt, when a pivot is tiny: then LU is needed.
     """
-    band_fill(B, flat_pos, data)
-    if band_ldlt(B, kl, ku):
-        return 0, True
-    band_fill(B, flat_pos, data)
-    return band_factor(B, kl, ku, piv, last), False
+    w = U.shape[1] - 1
+    if w == 7:
+        return _ldlt(U, 7)
+    if w == 10:
+        return _ldlt(U, 10)
+    return _ldlt(U, w)
 
 
 @njit(cache=True)
-def band_solve_any(B, kl, ku, piv, last, ldlt, b):
-    """Solve in place with the factor of band_factor_any."""
-    if ldlt:
-        band_ldlt_solve(B, kl, ku, b)
+def band_ldlt_solve(U, b):
+    """Solve in place with the factor of band_ldlt; b has the padding of U (zeros)."""
+    w = U.shape[1] - 1
+    if w == 7:
+        _ldlt_solve(U, 7, b)
+    elif w == 10:
+        _ldlt_solve(U, 10, b)
     else:
-        band_solve(B, kl, ku, piv, last, b)
+        _ldlt_solve(U, w, b)
 
 
 @njit(cache=True)
-def band_pivot_ratio(B, kl):
-    """Smallest over largest |pivot| of the factors."""
+def band_from_upper(U, B, kl):
+    """The full row-band matrix B of band_factor from the symmetric upper band U."""
+    N = B.shape[0]
+    w = U.shape[1] - 1
+    B[:, :] = 0.0
+    for i in range(N):
+        for j in range(w + 1):
+            if i + j < N:
+                B[i, kl + j] = U[i, j]
+                B[i + j, kl - j] = U[i, j]
+
+
+@njit(cache=True)
+def band_solve_any(U, B, kl, ku, piv, last, ldlt, b):
+    """Solve in place with the LDL^T factor in U or the LU factor in B; b is padded like U."""
+    if ldlt:
+        band_ldlt_solve(U, b)
+    else:
+        band_solve(B, kl, ku, piv, last, b[: B.shape[0]])
+
+
+@njit(cache=True)
+def band_pivot_ratio(F, diagonal):
+    """Smallest over largest |pivot| of the factors in F (diagonal: the column holding the pivots)."""
     lo, hi = np.inf, 0.0
-    for k in range(B.shape[0]):
-        v = abs(B[k, kl])
+    for k in range(F.shape[0]):
+        v = abs(F[k, diagonal])
         lo = min(lo, v)
         hi = max(hi, v)
     return lo / hi if hi > 0 else 0.0
 
 
+@njit(cache=True)
+def _fill(F, positions, data):
+    """Scatter CSR data into the band array F (zeroed first); positions < 0 are dropped."""
+    F[:, :] = 0.0
+    flat = F.ravel()
+    for p in range(data.shape[0]):
+        if positions[p] >= 0:
+            flat[positions[p]] += data[p]
+
+
 class BandedLU:
     """Banded LDL^T (LU with partial pivoting where that fails) of a symmetric matrix with a fixed
-    pattern, the unknowns renumbered by `order`; its arrays also serve the compiled Newton loop."""
+    pattern, the unknowns renumbered by `order`; its arrays also serve the compiled Newton loop.
+
+    The matrix lives in U, its upper band (row i: columns i .. i + w of the renumbered matrix,
+    w padding rows); upper_pos maps each entry of the pattern's data array to its place in U
+    (-1 for the lower triangle), so that assembly can write straight into U.
+    """
 
     name = "banded LDL^T/LU"
 
@@ -212,14 +242,13 @@ class BandedLU:
         self.inverse = np.argsort(order)  # inverse[old] = new
         rows = np.repeat(np.arange(N), np.diff(pattern.indptr))
         r, c = self.inverse[rows], self.inverse[pattern.indices]
-        self.kl = int(max(0, (r - c).max(initial=0)))
-        self.ku = int(max(0, (c - r).max(initial=0)))
-        width = 2 * self.kl + self.ku + 1
-        self.B = np.zeros((N, width))
-        self.flat_pos = (r * width + (c - r + self.kl)).astype(np.int64)
+        self.kl = self.ku = w = int(max(0, np.abs(r - c).max(initial=0)))
+        self.U = np.zeros((N + w, w + 1))
+        self.upper_pos = np.where(c >= r, r * (w + 1) + (c - r), -1).astype(np.int64)
+        self.B = np.zeros((N, 3 * w + 1))
         self.piv = np.zeros(N, dtype=np.int64)
         self.last = np.zeros(N, dtype=np.int64)
-        self.work = np.zeros(N)
+        self.work = np.zeros(N + w)
         self._ldlt = False
 
     @property
@@ -227,17 +256,24 @@ class BandedLU:
         return self.kl + self.ku + 1
 
     def factor(self, data: np.ndarray) -> None:
-        info, self._ldlt = band_factor_any(self.B, self.kl, self.ku, self.piv, self.last, self.flat_pos, data)
+        _fill(self.U, self.upper_pos, data)
+        self._ldlt, info = band_ldlt(self.U), 0
+        if not self._ldlt:
+            _fill(self.U, self.upper_pos, data)  # the failed LDL^T spoilt U
+            band_from_upper(self.U, self.B, self.kl)
+            info = band_factor(self.B, self.kl, self.ku, self.piv, self.last)
         if info != 0:
             raise SingularMatrixError(f"zero pivot at unknown {int(self.order[info - 1])}")
-        ratio = band_pivot_ratio(self.B, self.kl)
+        ratio = band_pivot_ratio(self.U[: self.B.shape[0]], 0) if self._ldlt else band_pivot_ratio(self.B, self.kl)
         if not ratio > 1e-20:
             raise SingularMatrixError(f"pivot ratio {ratio:.1e}: the matrix is singular to working precision")
 
     def solve(self, rhs: np.ndarray) -> np.ndarray:
-        w = rhs[self.order]
-        band_solve_any(self.B, self.kl, self.ku, self.piv, self.last, self._ldlt, w)
-        return w[self.inverse]
+        w = self.work
+        w[: rhs.shape[0]] = rhs[self.order]
+        w[rhs.shape[0] :] = 0.0
+        band_solve_any(self.U, self.B, self.kl, self.ku, self.piv, self.last, self._ldlt, w)
+        return w[: rhs.shape[0]][self.inverse]
 
 
 def chain_order(n: int, constraint_dofs: np.ndarray) -> np.ndarray:
@@ -247,7 +283,7 @@ def chain_order(n: int, constraint_dofs: np.ndarray) -> np.ndarray:
 
 
 def choose_solver(pattern, n: int, constraint_dofs: np.ndarray, kind: str = "auto"):
-    """Banded LU if the chain ordering gives a band of at most MAX_BANDWIDTH, else sparse LU."""
+    """Banded LDL^T/LU if the chain ordering gives a band of at most MAX_BANDWIDTH, else sparse LU."""
     if kind not in ("auto", "banded", "sparse"):
         raise ValueError(f"linear solver must be 'auto', 'banded' or 'sparse', got {kind!r}")
     if kind == "sparse":
