@@ -230,7 +230,8 @@ class _Stepper:
                 except SingularMatrixError:
                     return SINGULAR, it, r, int(np.argmax(np.abs(R))), factorizations
                 factorizations += 1
-            dq_prev, dq_norm = dq_norm, _apply_increment(self.solver.solve(R), q1, v1, a1, aa1, lam_hat, coefficients, n)
+            dx = self.solver.solve(R)
+            dq_prev, dq_norm = dq_norm, _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
             if _error_estimate_small(it, dq_norm, dq_prev, xtol, coefficients):
                 return CONVERGED, it + 1, r, 0, factorizations
         raise AssertionError("unreachable: _verdict stops at max_iterations")
