@@ -15,9 +15,7 @@ def rules(name):
 
 
 def force(e, name, with_tangent=True, EA=EA, EI=EI):
-    f, k = np.empty(8), np.empty((8, 8))
-    cable2d.elastic_force(e, L, EA, EI, *rules(name), f, k, with_tangent, np.empty((4, 8)))
-    return f, k
+    return cable2d.element_force(e, L, EA, EI, cable2d.integration(name), with_tangent)
 
 
 def energy(e, name, EA=EA, EI=EI):

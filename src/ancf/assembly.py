@@ -14,9 +14,17 @@ from ancf.joints import CoordinateMap
 from ancf.mesh import Mesh
 
 
+CHUNK = 64  # elements per call of the element kernel: their tangents (36 x 64) stay in the cache
+
+
+def work_array() -> np.ndarray:
+    """The work array of assemble_elastic and total_elastic_energy."""
+    return np.zeros((91, CHUNK))
+
+
 @njit(cache=True, inline="always")
-def _gather(q, idx, T, offset, node_a, node_b, e):
-    """Element coordinates e (8,) from reduced coordinates q."""
+def _gather(q, idx, T, offset, node_a, node_b, E, col):
+    """Element coordinates (8,) from reduced coordinates q into column col of E."""
     for a in range(2):
         node = node_a if a == 0 else node_b
         for blk in range(2):
@@ -26,7 +34,7 @@ def _gather(q, idx, T, offset, node_a, node_b, e):
                     d = idx[node, blk, j]
                     if d >= 0:
                         v += T[node, blk, c, j] * q[d]
-                e[4 * a + 2 * blk + c] = v
+                E[4 * a + 2 * blk + c, col] = v
 
 
 @njit(cache=True, inline="always")
@@ -53,51 +61,73 @@ def _reduce_matrix(k, T, node_a, node_b, kr):
 
 @njit(cache=True)
 def assemble_elastic(
-    q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, kpos, identity, F, K_data, with_tangent, work
-):
-    """Add the elastic force to F (n,) and, if with_tangent, the tangent to K_data (CSR data).
+    q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, kpos, element_dofs, identity, F, K_data,
+    with_tangent, work,
+):  # fmt: skip
+    """Add the elastic force to F (n,) and, if with_tangent, the tangent to K_data.
 
-    identity[el] says the element's coordinates are reduced coordinates (no transformation).
-    work is a (22, 8) work array: element coordinates, force, kernel scratch, tangents.
+    The elements go through the kernel CHUNK at a time. kpos (elements, 36, sides): where each
+    entry of an element's packed tangent goes in K_data, for one or both triangles (-1: nowhere).
+    identity[el] says the element's coordinates are the reduced coordinates element_dofs[el]
+    (no transformation, none fixed): most elements, which take a shortcut. work is work_array().
     """
-    e = work[0]
-    f = work[1]
-    scratch = work[2:6]
-    k = work[6:14]
-    kr = work[14:22]
-    for el in range(element_nodes.shape[0]):
-        na = element_nodes[el, 0]
-        nb = element_nodes[el, 1]
-        _gather(q, idx, T, offset, na, nb, e)
-        cable2d.elastic_force(e, L[el], EA[el], EI[el], ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, scratch)
-        for a in range(2):
-            node = na if a == 0 else nb
-            for blk in range(2):
-                for j in range(2):
-                    d = idx[node, blk, j]
-                    if d >= 0:
-                        F[d] += T[node, blk, 0, j] * f[4 * a + 2 * blk] + T[node, blk, 1, j] * f[4 * a + 2 * blk + 1]
-        if with_tangent:
+    E, Fe, Ke, kernel_work = work[0:8], work[8:16], work[16:52], work[52:72]
+    k, kr = work[72:80, :8], work[80:88, :8]
+    Lc, EAc, EIc = work[88], work[89], work[90]
+    n_el = element_nodes.shape[0]
+    for start in range(0, n_el, CHUNK):
+        nb = min(CHUNK, n_el - start)
+        for col in range(nb):
+            el = start + col
             if identity[el]:
-                kr[:, :] = k
+                for i in range(8):
+                    E[i, col] = q[element_dofs[el, i]]
             else:
-                _reduce_matrix(k, T, na, nb, kr)
-            for r in range(8):
-                for s in range(8):
-                    p = kpos[el, r, s]
+                _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, col)
+            Lc[col], EAc[col], EIc[col] = L[el], EA[el], EI[el]
+        cable2d.elastic_forces(nb, E, Lc, EAc, EIc, ax_xi, ax_w, bd_xi, bd_w, Fe, Ke, with_tangent, kernel_work)
+        for col in range(nb):
+            el = start + col
+            na, nb_ = element_nodes[el, 0], element_nodes[el, 1]
+            if identity[el]:
+                for i in range(8):
+                    F[element_dofs[el, i]] += Fe[i, col]
+            else:
+                for a in range(2):
+                    node = na if a == 0 else nb_
+                    for blk in range(2):
+                        r = 4 * a + 2 * blk
+                        for j in range(2):
+                            d = idx[node, blk, j]
+                            if d >= 0:
+                                F[d] += T[node, blk, 0, j] * Fe[r, col] + T[node, blk, 1, j] * Fe[r + 1, col]
+            if not with_tangent:
+                continue
+            if not identity[el]:  # transform the element's tangent: unpack, T_e^T k T_e, pack
+                for r in range(8):
+                    for s in range(8):
+                        k[r, s] = Ke[cable2d.UPPER[r, s], col]
+                _reduce_matrix(k, T, na, nb_, kr)
+                for r in range(8):
+                    for s in range(r, 8):
+                        Ke[cable2d.UPPER[r, s], col] = kr[r, s]
+            for u in range(cable2d.PACKED):
+                v = Ke[u, col]
+                for side in range(kpos.shape[2]):
+                    p = kpos[el, u, side]
                     if p >= 0:
-                        K_data[p] += kr[r, s]
+                        K_data[p] += v
 
 
 @njit(cache=True)
 def total_elastic_energy(q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, work):
     """Strain energy of all elements."""
-    e = work[0]
-    scratch = work[2:6, :4]
+    E = work[0:8]
+    scratch = work[8:10, :4]
     U = 0.0
     for el in range(element_nodes.shape[0]):
-        _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], e)
-        U += cable2d.elastic_energy(e, L[el], EA[el], EI[el], ax_xi, ax_w, bd_xi, bd_w, scratch)
+        _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, 0)
+        U += cable2d.elastic_energy(E[:, 0], L[el], EA[el], EI[el], ax_xi, ax_w, bd_xi, bd_w, scratch)
     return U
 
 
@@ -122,9 +152,14 @@ class Assembler:
             integration.bending.points,
             integration.bending.weights,
         )
-        self._work = np.zeros((22, 8))
+        self._work = work_array()
         T = cmap.T[mesh.element_nodes].reshape(mesh.n_elements, 4, 2, 2)
-        self.identity = np.all(self.element_dofs >= 0, axis=1) & np.all(T == np.eye(2), axis=(1, 2, 3))
+        offset = cmap.offset[mesh.element_nodes]
+        self.identity = (
+            np.all(self.element_dofs >= 0, axis=1)
+            & np.all(T == np.eye(2), axis=(1, 2, 3))
+            & np.all(offset == 0, axis=(1, 2, 3))
+        )
 
     def element_entries(self) -> tuple[np.ndarray, np.ndarray]:
         """Rows and columns (el, 8, 8) of the elements' matrix entries, -1 where fixed."""
@@ -137,14 +172,16 @@ class Assembler:
     def bind(self, pattern: "Pattern") -> None:
         """Locate every element entry in the data array of `pattern`; assemble the mass there."""
         self.pattern = pattern
-        self.kpos = pattern.positions(*self.element_entries())
+        positions = pattern.positions(*self.element_entries())  # (el, 8, 8)
+        i, j = cable2d.UPPER_PAIRS.T
+        self.kpos = np.stack([positions[:, i, j], np.where(i != j, positions[:, j, i], -1)], axis=2)
         self.mass_data = np.zeros(pattern.nnz)
         kr = np.empty((8, 8))
         for el in range(self.mesh.n_elements):
             L, rho_a = self.mesh.element_length[el], self.mesh.element_rho_A[el]
             na, nb = self.mesh.element_nodes[el]
             _reduce_matrix(cable2d.mass_matrix(L, rho_a), self.cmap.T, na, nb, kr)
-            p = self.kpos[el]
+            p = positions[el]
             np.add.at(self.mass_data, p[p >= 0], kr[p >= 0])
 
     def _args(self):
@@ -156,7 +193,9 @@ class Assembler:
         with_tangent = K_data is not None
         if K_data is None:
             K_data = np.empty(0)
-        assemble_elastic(q, *self._args(), self.kpos, self.identity, F, K_data, with_tangent, self._work)
+        assemble_elastic(
+            q, *self._args(), self.kpos, self.element_dofs, self.identity, F, K_data, with_tangent, self._work
+        )
 
     def strain_energy(self, q: np.ndarray) -> float:
         return total_elastic_energy(q, *self._args(), self._work)

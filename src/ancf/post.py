@@ -75,11 +75,6 @@ def joint_sides(system: System, q: np.ndarray, a: np.ndarray | None = None) -> l
     mesh, cmap = system.mesh, system.cmap
     full = cmap.expand(q)
     acc = None if a is None else cmap.expand_rate(a)
-    ig = system.integration
-    rules = (ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights)
-    f = np.empty(8)
-    k = np.empty((8, 8))
-    scratch = np.empty((4, 8))
     vals = np.empty(3)
     sides = []
     for j, joint in enumerate(cmap.joints):
@@ -89,7 +84,7 @@ def joint_sides(system: System, q: np.ndarray, a: np.ndarray | None = None) -> l
             nodes = mesh.element_nodes[el]
             e = full[nodes].ravel()
             L = mesh.element_length[el]
-            cable2d.elastic_force(e, L, m.EA, m.EI, *rules, f, k, False, scratch)
+            f, _ = cable2d.element_force(e, L, m.EA, m.EI, system.integration, with_tangent=False)
             force = f - system.element_loads[el]
             if acc is not None:
                 force = force + cable2d.mass_matrix(L, m.rho_A) @ acc[nodes].ravel()

@@ -7,7 +7,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 import numpy as np
 from numba import njit
 
-from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add
+from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, work_array
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -29,7 +29,7 @@ def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
     args is System.kernel_args: every constant array of the system, for compiled solvers.
     """
     (F_ext, mass_data, m_indptr, m_indices, m_values, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos,
-     identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
+     element_dofs, identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
     n = F_ext.shape[0]
     R[:] = 0.0
     for i in range(n):
@@ -38,7 +38,9 @@ def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
     if with_matrix:
         for p in range(data.shape[0]):
             data[p] = mass_factor * mass_data[p]
-    assemble_elastic(q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, identity, R, data, with_matrix, work)
+    assemble_elastic(
+        q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, element_dofs, identity, R, data, with_matrix, work
+    )
     assemble_slope_constraints(q, lam, scale, idx, T, nj, nk, ct, st, n, R, data, jac_pos, hess_pos, with_matrix)
 
 
@@ -87,7 +89,7 @@ class System:
             self.external_force, mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
             c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
             ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
-            kpos, self.assembler.identity, np.zeros((22, 8)),
+            kpos, self.assembler.element_dofs, self.assembler.identity, work_array(),
             cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, jac_pos, hess_pos,
         )  # fmt: skip
 
@@ -101,7 +103,10 @@ class System:
         mass = np.zeros(size)
         keep = positions >= 0
         mass[positions[keep]] = self.mass_data[keep]
-        return self._kernel_args(mass, moved(self.assembler.kpos), moved(self._jac_pos), moved(self._hess_pos))
+        kpos = moved(self.assembler.kpos)
+        if np.all((kpos[:, :, 0] < 0) | (kpos[:, :, 1] < 0)):  # one triangle: one position per entry
+            kpos = kpos.max(axis=2, keepdims=True)
+        return self._kernel_args(mass, kpos, moved(self._jac_pos), moved(self._hess_pos))
 
     @property
     def q0(self) -> np.ndarray:

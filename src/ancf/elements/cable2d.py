@@ -113,96 +113,152 @@ def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
     return U
 
 
+# Packed upper triangle of a symmetric 8 x 8 element matrix: entry (i, j), i <= j, at UPPER[i, j]
+# (and UPPER[j, i]) of a 36-vector.
+UPPER = np.zeros((8, 8), dtype=np.int64)
+for _i in range(8):
+    for _j in range(_i, 8):
+        UPPER[_i, _j] = UPPER[_j, _i] = _i * 8 - _i * (_i - 1) // 2 + (_j - _i)
+PACKED = 36
+UPPER_PAIRS = np.array([(i, j) for i in range(8) for j in range(i, 8)], dtype=np.int64)  # packed index -> (i, j)
+
+
 @njit(cache=True, inline="always")
-def elastic_force(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, f, k, with_tangent, s):
-    """Write the elastic force dU/de into f (8,) and, if with_tangent, d2U/de2 into k (8, 8).
+def _coefficients(xi):
+    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L: c (4,), d (4,) as tuples.
 
-    s is a (4, 8) work array (rows: dS/ds, d2S/ds2, the gradient g); nothing is allocated.
+    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) (Hermite functions of
+    _derivatives_into).
     """
-    inv_L = 1.0 / L
-    for i in range(8):
-        f[i] = 0.0
-    if with_tangent:
-        for i in range(8):
-            for j in range(8):
-                k[i, j] = 0.0
+    c0, c1, c3 = 6.0 * xi * xi - 6.0 * xi, 1.0 - 4.0 * xi + 3.0 * xi * xi, 3.0 * xi * xi - 2.0 * xi
+    d0, d1, d3 = 12.0 * xi - 6.0, 6.0 * xi - 4.0, 6.0 * xi - 2.0
+    return (c0, c1, -c0, c3), (d0, d1, -d0, d3)
 
-    # axial term: eps = (a.a - 1)/2 with a = r', deps/de_(2n+c) = d1[n] a[c]
+
+@njit(cache=True, error_model="numpy")
+def elastic_forces(nb, E, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, F, K, with_tangent, work):
+    """Elastic forces dU/de of elements 0 .. nb - 1 into F (8, :) and, if with_tangent, the packed
+    upper triangles (UPPER) of their tangents d2U/de2 into K (36, :).
+
+    Column j of E (8, :) holds the coordinates of element j, L[j], EA[j], EI[j] its properties.
+    Every loop over elements is innermost, so that the compiler runs it on several elements at
+    once (SIMD); the arrays should be C-contiguous for that. work is a (20, :) array; nothing is
+    allocated.
+    """
+    G = work[0:8]  # gradient of eps or kappa at the quadrature point, per element
+    W = work[8]  # quadrature weight times EA L or EI L
+    H = work[9:16]  # eps W (axial); kappa W times the second derivatives of kappa (bending)
+    P = work[16:20]  # 1, 1/L, 1/L^2, 1/L^3
+    for j in range(nb):
+        P[0, j] = 1.0
+        P[1, j] = 1.0 / L[j]
+        P[2, j] = P[1, j] * P[1, j]
+        P[3, j] = P[2, j] * P[1, j]
+    F[:, :nb] = 0.0
+    if with_tangent:
+        K[:, :nb] = 0.0
+
+    # axial term: eps = (a.a - 1)/2 with a = r' = sum_n s0_n e_n, deps/de_(2n+c) = s0_n a_c
     for p in range(ax_xi.shape[0]):
-        _derivatives_into(ax_xi[p], inv_L, s)
-        a0, a1, _, _ = _r_derivatives(e, s)
-        eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
-        wt = ax_w[p] * L * EA
-        for n in range(4):
-            s[2, 2 * n] = s[0, n] * a0
-            s[2, 2 * n + 1] = s[0, n] * a1
-        for i in range(8):
-            f[i] += wt * eps * s[2, i]
-        if with_tangent:  # upper triangle only; mirrored at the end
+        c, _ = _coefficients(ax_xi[p])
+        for j in range(nb):
+            s0, s2 = c[0] * P[1, j], c[2] * P[1, j]
+            a0 = s0 * E[0, j] + c[1] * E[2, j] + s2 * E[4, j] + c[3] * E[6, j]
+            a1 = s0 * E[1, j] + c[1] * E[3, j] + s2 * E[5, j] + c[3] * E[7, j]
+            eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
+            w = ax_w[p] * L[j] * EA[j]
+            G[0, j], G[1, j], G[2, j], G[3, j] = s0 * a0, s0 * a1, c[1] * a0, c[1] * a1
+            G[4, j], G[5, j], G[6, j], G[7, j] = s2 * a0, s2 * a1, c[3] * a0, c[3] * a1
+            W[j] = w
+            H[0, j] = w * eps
             for i in range(8):
-                wg = wt * s[2, i]
-                for j in range(i, 8):
-                    k[i, j] += wg * s[2, j]
-            for n in range(4):
-                we = wt * eps * s[0, n]
-                for m in range(n, 4):
-                    v = we * s[0, m]
-                    k[2 * n, 2 * m] += v
-                    k[2 * n + 1, 2 * m + 1] += v
-
-    # bending term: kappa = c / nn with c = a x b (b = r''), nn = a.a
-    for p in range(bd_xi.shape[0]):
-        _derivatives_into(bd_xi[p], inv_L, s)
-        a0, a1, b0, b1 = _r_derivatives(e, s)
-        nn = a0 * a0 + a1 * a1
-        c = a0 * b1 - a1 * b0
-        inv = 1.0 / nn
-        inv2 = inv * inv
-        kappa = c * inv
-        # dkappa/da = J b / nn - 2 c a / nn^2, J = [[0, 1], [-1, 0]]; dkappa/db = -J a / nn
-        ka0 = b1 * inv - 2.0 * c * a0 * inv2
-        ka1 = -b0 * inv - 2.0 * c * a1 * inv2
-        kb0 = -a1 * inv
-        kb1 = a0 * inv
-        wt = bd_w[p] * L * EI
-        for n in range(4):
-            s[2, 2 * n] = s[0, n] * ka0 + s[1, n] * kb0
-            s[2, 2 * n + 1] = s[0, n] * ka1 + s[1, n] * kb1
-        for i in range(8):
-            f[i] += wt * kappa * s[2, i]
+                F[i, j] += w * eps * G[i, j]
         if with_tangent:
-            for i in range(8):
-                wg = wt * s[2, i]
-                for j in range(i, 8):
-                    k[i, j] += wg * s[2, j]
-            # second derivatives of kappa(a, b); d2kappa/db2 = 0
-            jb0 = b1
-            jb1 = -b0
-            inv3 = inv2 * inv
-            kaa00 = -4.0 * jb0 * a0 * inv2 - 2.0 * c * inv2 + 8.0 * c * a0 * a0 * inv3
-            kaa11 = -4.0 * jb1 * a1 * inv2 - 2.0 * c * inv2 + 8.0 * c * a1 * a1 * inv3
-            kaa01 = -2.0 * (jb0 * a1 + a0 * jb1) * inv2 + 8.0 * c * a0 * a1 * inv3
-            # d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2, a^T J = (-a1, a0)
-            kab00 = 2.0 * a0 * a1 * inv2
-            kab01 = inv - 2.0 * a0 * a0 * inv2
-            kab10 = -inv + 2.0 * a1 * a1 * inv2
-            kab11 = -2.0 * a1 * a0 * inv2
-            wk = wt * kappa
+            _add_outer(K, G, W, nb)
+            # eps times d2eps/de2 = s0 s0^T (x) I2
             for n in range(4):
-                d1n = s[0, n]
-                d2n = s[1, n]
                 for m in range(n, 4):
-                    p11 = d1n * s[0, m]
-                    p12 = d1n * s[1, m]
-                    p21 = d2n * s[0, m]
-                    k[2 * n, 2 * m] += wk * (p11 * kaa00 + (p12 + p21) * kab00)
-                    k[2 * n, 2 * m + 1] += wk * (p11 * kaa01 + p12 * kab01 + p21 * kab10)
-                    k[2 * n + 1, 2 * m] += wk * (p11 * kaa01 + p12 * kab10 + p21 * kab01)
-                    k[2 * n + 1, 2 * m + 1] += wk * (p11 * kaa11 + (p12 + p21) * kab11)
-    if with_tangent:
-        for i in range(1, 8):
-            for j in range(i):
-                k[i, j] = k[j, i]
+                    un, um = UPPER[2 * n, 2 * m], UPPER[2 * n + 1, 2 * m + 1]
+                    cc = c[n] * c[m]
+                    Lp = P[(n + 1) % 2 + (m + 1) % 2]
+                    for j in range(nb):
+                        v = H[0, j] * cc * Lp[j]
+                        K[un, j] += v
+                        K[um, j] += v
+
+    # bending term: kappa = c / nn with c = a x b (a = r', b = r'' = sum_n s1_n e_n), nn = a.a
+    for p in range(bd_xi.shape[0]):
+        c, d = _coefficients(bd_xi[p])
+        for j in range(nb):
+            s0, s2 = c[0] * P[1, j], c[2] * P[1, j]
+            t0, t1, t2, t3 = d[0] * P[2, j], d[1] * P[1, j], d[2] * P[2, j], d[3] * P[1, j]
+            a0 = s0 * E[0, j] + c[1] * E[2, j] + s2 * E[4, j] + c[3] * E[6, j]
+            a1 = s0 * E[1, j] + c[1] * E[3, j] + s2 * E[5, j] + c[3] * E[7, j]
+            b0 = t0 * E[0, j] + t1 * E[2, j] + t2 * E[4, j] + t3 * E[6, j]
+            b1 = t0 * E[1, j] + t1 * E[3, j] + t2 * E[5, j] + t3 * E[7, j]
+            inv = 1.0 / (a0 * a0 + a1 * a1)
+            kappa = (a0 * b1 - a1 * b0) * inv
+            # dkappa/da = J b / nn - 2 c a / nn^2, J = [[0, 1], [-1, 0]]; dkappa/db = -J a / nn
+            ka0 = (b1 - 2.0 * kappa * a0) * inv
+            ka1 = (-b0 - 2.0 * kappa * a1) * inv
+            kb0 = -a1 * inv
+            kb1 = a0 * inv
+            w = bd_w[p] * L[j] * EI[j]
+            G[0, j], G[1, j] = s0 * ka0 + t0 * kb0, s0 * ka1 + t0 * kb1
+            G[2, j], G[3, j] = c[1] * ka0 + t1 * kb0, c[1] * ka1 + t1 * kb1
+            G[4, j], G[5, j] = s2 * ka0 + t2 * kb0, s2 * ka1 + t2 * kb1
+            G[6, j], G[7, j] = c[3] * ka0 + t3 * kb0, c[3] * ka1 + t3 * kb1
+            W[j] = w
+            for i in range(8):
+                F[i, j] += w * kappa * G[i, j]
+            if with_tangent:
+                # kappa w times the second derivatives of kappa(a, b) (d2kappa/db2 = 0):
+                # d2kappa/da2 and d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2
+                wk = w * kappa
+                inv2 = inv * inv
+                H[0, j] = wk * (-4.0 * b1 * a0 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a0 * a0 * inv2)
+                H[1, j] = wk * (-2.0 * (b1 * a1 - a0 * b0) * inv2 + 8.0 * kappa * a0 * a1 * inv2)
+                H[2, j] = wk * (4.0 * b0 * a1 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a1 * a1 * inv2)
+                H[3, j] = wk * 2.0 * a0 * a1 * inv2
+                H[4, j] = wk * (inv - 2.0 * a0 * a0 * inv2)
+                H[5, j] = wk * (-inv + 2.0 * a1 * a1 * inv2)
+                H[6, j] = -H[3, j]
+        if with_tangent:
+            _add_outer(K, G, W, nb)
+            for n in range(4):
+                for m in range(n, 4):
+                    # s0_n s0_m, s0_n s1_m and s1_n s0_m carry 1/L^e and 1/L^(e + 1)
+                    e = (n + 1) % 2 + (m + 1) % 2
+                    cc, cd, dc = c[n] * c[m], c[n] * d[m], d[n] * c[m]
+                    Le, Le1 = P[e], P[e + 1]
+                    u00, u01 = UPPER[2 * n, 2 * m], UPPER[2 * n, 2 * m + 1]
+                    u10, u11 = UPPER[2 * n + 1, 2 * m], UPPER[2 * n + 1, 2 * m + 1]
+                    for j in range(nb):
+                        p11, p12, p21 = cc * Le[j], cd * Le1[j], dc * Le1[j]
+                        K[u00, j] += p11 * H[0, j] + (p12 + p21) * H[3, j]
+                        K[u11, j] += p11 * H[2, j] + (p12 + p21) * H[6, j]
+                        K[u01, j] += p11 * H[1, j] + p12 * H[4, j] + p21 * H[5, j]
+                        if m != n:  # (2n + 1, 2n) is the same entry as (2n, 2n + 1)
+                            K[u10, j] += p11 * H[1, j] + p12 * H[5, j] + p21 * H[4, j]
+
+
+@njit(cache=True, inline="always")
+def _add_outer(K, G, W, nb):
+    """K += W G G^T, element by element, on the packed upper triangle."""
+    for u in range(PACKED):
+        gi, gj = G[UPPER_PAIRS[u, 0]], G[UPPER_PAIRS[u, 1]]
+        for j in range(nb):
+            K[u, j] += W[j] * gi[j] * gj[j]
+
+
+def element_force(e, L: float, EA: float, EI: float, integration: Integration, with_tangent: bool = True):
+    """Elastic force (8,) and tangent (8, 8) (None without) of one element: elastic_forces for one."""
+    F, K = np.empty((8, 1)), np.empty((PACKED, 1))
+    ig = integration
+    rules = ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights
+    E = np.asarray(e, dtype=float).reshape(8, 1)
+    elastic_forces(1, E, np.array([L]), np.array([EA]), np.array([EI]), *rules, F, K, with_tangent, np.empty((20, 1)))
+    return F[:, 0], (K[UPPER, 0] if with_tangent else None)
 
 
 _MASS_XI = np.zeros((4, 4))  # int S_i S_j dxi with S2, S4 taken per unit length: M = rhoA L D m D, D = diag(1, L, 1, L)
