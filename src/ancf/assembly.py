@@ -14,12 +14,11 @@ from ancf.joints import CoordinateMap
 from ancf.mesh import Mesh
 
 
-CHUNK = 64  # elements per call of the element kernel: their tangents (36 x 64) stay in the cache
-
-
-def work_array() -> np.ndarray:
-    """The work array of assemble_elastic and total_elastic_energy."""
-    return np.zeros((91, CHUNK))
+def work_arrays() -> tuple[np.ndarray, np.ndarray]:
+    """The work arrays of assemble_elastic and total_elastic_energy: the kernel's batch array
+    (with room for one element's tangent before and after its transformation) and tangents."""
+    w, K = cable2d.batch_arrays()
+    return np.concatenate([w, np.zeros(128)]), K
 
 
 @njit(cache=True, inline="always")
@@ -69,11 +68,15 @@ def assemble_elastic(
     The elements go through the kernel CHUNK at a time. kpos (elements, 36, sides): where each
     entry of an element's packed tangent goes in K_data, for one or both triangles (-1: nowhere).
     identity[el] says the element's coordinates are the reduced coordinates element_dofs[el]
-    (no transformation, none fixed): most elements, which take a shortcut. work is work_array().
+    (no transformation, none fixed): most elements, which take a shortcut. work is work_arrays().
     """
-    E, Fe, Ke, kernel_work = work[0:8], work[8:16], work[16:52], work[52:72]
-    k, kr = work[72:80, :8], work[80:88, :8]
-    Lc, EAc, EIc = work[88], work[89], work[90]
+    work, Ke = work
+    CHUNK = cable2d.CHUNK
+    batch = work[: cable2d.BATCH_ROWS * CHUNK].reshape(cable2d.BATCH_ROWS, CHUNK)
+    E, Fe = batch[cable2d.ROW_E : cable2d.ROW_E + 8], batch[cable2d.ROW_F : cable2d.ROW_F + 8]
+    Lc, EAc, EIc = batch[cable2d.ROW_L], batch[cable2d.ROW_EA], batch[cable2d.ROW_EI]
+    k = work[-128:-64].reshape(8, 8)
+    kr = work[-64:].reshape(8, 8)
     n_el = element_nodes.shape[0]
     for start in range(0, n_el, CHUNK):
         nb = min(CHUNK, n_el - start)
@@ -85,7 +88,7 @@ def assemble_elastic(
             else:
                 _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, col)
             Lc[col], EAc[col], EIc[col] = L[el], EA[el], EI[el]
-        cable2d.elastic_forces(nb, E, Lc, EAc, EIc, ax_xi, ax_w, bd_xi, bd_w, Fe, Ke, with_tangent, kernel_work)
+        cable2d.elastic_forces(nb, work, Ke, ax_xi, ax_w, bd_xi, bd_w, with_tangent)
         for col in range(nb):
             el = start + col
             na, nb_ = element_nodes[el, 0], element_nodes[el, 1]
@@ -122,8 +125,9 @@ def assemble_elastic(
 @njit(cache=True)
 def total_elastic_energy(q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, work):
     """Strain energy of all elements."""
-    E = work[0:8]
-    scratch = work[8:10, :4]
+    batch = work[0][: cable2d.BATCH_ROWS * cable2d.CHUNK].reshape(cable2d.BATCH_ROWS, cable2d.CHUNK)
+    E = batch[0:8]
+    scratch = batch[8:10, :4]
     U = 0.0
     for el in range(element_nodes.shape[0]):
         _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, 0)
@@ -152,7 +156,7 @@ class Assembler:
             integration.bending.points,
             integration.bending.weights,
         )
-        self._work = work_array()
+        self._work = work_arrays()
         T = cmap.T[mesh.element_nodes].reshape(mesh.n_elements, 4, 2, 2)
         offset = cmap.offset[mesh.element_nodes]
         self.identity = (

@@ -7,7 +7,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 import numpy as np
 from numba import njit
 
-from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, work_array
+from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, work_arrays
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -89,7 +89,7 @@ class System:
             self.external_force, mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
             c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
             ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
-            kpos, self.assembler.element_dofs, self.assembler.identity, work_array(),
+            kpos, self.assembler.element_dofs, self.assembler.identity, work_arrays(),
             cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, jac_pos, hess_pos,
         )  # fmt: skip
 

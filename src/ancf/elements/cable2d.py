@@ -114,88 +114,134 @@ def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
 
 
 # Packed upper triangle of a symmetric 8 x 8 element matrix: entry (i, j), i <= j, at UPPER[i, j]
-# (and UPPER[j, i]) of a 36-vector.
+# (and UPPER[j, i]) of a 36-vector; UPPER_PAIRS[u] is the (i, j) of entry u.
 UPPER = np.zeros((8, 8), dtype=np.int64)
 for _i in range(8):
     for _j in range(_i, 8):
         UPPER[_i, _j] = UPPER[_j, _i] = _i * 8 - _i * (_i - 1) // 2 + (_j - _i)
 PACKED = 36
-UPPER_PAIRS = np.array([(i, j) for i in range(8) for j in range(i, 8)], dtype=np.int64)  # packed index -> (i, j)
+UPPER_PAIRS = np.array([(i, j) for i in range(8) for j in range(i, 8)], dtype=np.int64)
+
+# The batched kernel works on up to CHUNK elements at once in one flat work array of BATCH_ROWS
+# rows of CHUNK values, row r at [r * CHUNK, (r + 1) * CHUNK), one value per element. Inputs: E
+# (8 rows: the element coordinates), L, EA, EI; output: F (8 rows: the force); the rest is
+# scratch. The packed tangents go to their own (36, CHUNK) array K. All offsets in the work
+# array are compile-time constants, so the compiler can see that its rows do not overlap and run
+# the loops over elements in SIMD registers.
+CHUNK = 64
+ROW_E, ROW_L, ROW_EA, ROW_EI, ROW_F = 0, 8, 9, 10, 11
+_G, _W, _H, _P = 19 * CHUNK, 27 * CHUNK, 28 * CHUNK, 34 * CHUNK  # scratch rows (offsets)
+BATCH_ROWS = 38
+_E, _L, _EA, _EI, _F = (r * CHUNK for r in (ROW_E, ROW_L, ROW_EA, ROW_EI, ROW_F))
+
+
+def batch_arrays() -> tuple[np.ndarray, np.ndarray]:
+    """The flat work array of elastic_forces (.reshape(BATCH_ROWS, CHUNK) views it row by row)
+    and the array K of its tangents."""
+    return np.zeros(BATCH_ROWS * CHUNK), np.zeros((PACKED, CHUNK))
 
 
 @njit(cache=True, inline="always")
 def _coefficients(xi):
-    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L: c (4,), d (4,) as tuples.
+    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L, as 4-tuples c and d.
 
-    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) (Hermite functions of
-    _derivatives_into).
+    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) (the Hermite functions
+    of _derivatives_into).
     """
     c0, c1, c3 = 6.0 * xi * xi - 6.0 * xi, 1.0 - 4.0 * xi + 3.0 * xi * xi, 3.0 * xi * xi - 2.0 * xi
     d0, d1, d3 = 12.0 * xi - 6.0, 6.0 * xi - 4.0, 6.0 * xi - 2.0
     return (c0, c1, -c0, c3), (d0, d1, -d0, d3)
 
 
-@njit(cache=True, error_model="numpy")
-def elastic_forces(nb, E, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, F, K, with_tangent, work):
-    """Elastic forces dU/de of elements 0 .. nb - 1 into F (8, :) and, if with_tangent, the packed
-    upper triangles (UPPER) of their tangents d2U/de2 into K (36, :).
+@njit(cache=True, inline="always")
+def _gradient(w, n, j, sn, tn, x0, x1, y0, y1, f):
+    """Rows 2n, 2n + 1 of the gradient G: sn (x0, x1) + tn (y0, y1), and F += f G there."""
+    g0 = sn * x0 + tn * y0
+    g1 = sn * x1 + tn * y1
+    w[_G + 2 * n * CHUNK + j] = g0
+    w[_G + (2 * n + 1) * CHUNK + j] = g1
+    w[_F + 2 * n * CHUNK + j] += f * g0
+    w[_F + (2 * n + 1) * CHUNK + j] += f * g1
 
-    Column j of E (8, :) holds the coordinates of element j, L[j], EA[j], EI[j] its properties.
-    Every loop over elements is innermost, so that the compiler runs it on several elements at
-    once (SIMD); the arrays should be C-contiguous for that. work is a (20, :) array; nothing is
-    allocated.
+
+@njit(cache=True, inline="always")
+def _slope(w, j, s0, s1, s2, s3, c):
+    """Component c of sum_n s_n e_(2n + c) for element j: r' or r'' from the shape derivatives s."""
+    C = CHUNK
+    return (
+        s0 * w[_E + c * C + j]
+        + s1 * w[_E + (2 + c) * C + j]
+        + s2 * w[_E + (4 + c) * C + j]
+        + s3 * w[_E + (6 + c) * C + j]
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def elastic_forces(nb, w, K, ax_xi, ax_w, bd_xi, bd_w, with_tangent):
+    """Elastic forces dU/de of elements 0 .. nb - 1 (nb <= CHUNK) of the batch array w into its
+    rows F and, if with_tangent, the packed upper triangles (UPPER) of their tangents d2U/de2
+    into K[:, :nb]. Loops over elements are innermost, for SIMD; nothing is allocated.
+
+    The loops that compute values per element index w at constant offsets; the loops that add to
+    K pick rows at run time and use row views (an index that is not provably >= 0 costs a
+    wraparound test per element).
     """
-    G = work[0:8]  # gradient of eps or kappa at the quadrature point, per element
-    W = work[8]  # quadrature weight times EA L or EI L
-    H = work[9:16]  # eps W (axial); kappa W times the second derivatives of kappa (bending)
-    P = work[16:20]  # 1, 1/L, 1/L^2, 1/L^3
+    C = CHUNK
+    for j in range(nb):  # powers of 1/L
+        il = 1.0 / w[_L + j]
+        w[_P + j] = 1.0
+        w[_P + C + j] = il
+        w[_P + 2 * C + j] = il * il
+        w[_P + 3 * C + j] = il * il * il
     for j in range(nb):
-        P[0, j] = 1.0
-        P[1, j] = 1.0 / L[j]
-        P[2, j] = P[1, j] * P[1, j]
-        P[3, j] = P[2, j] * P[1, j]
-    F[:, :nb] = 0.0
+        for r in range(8):
+            w[_F + r * C + j] = 0.0
     if with_tangent:
         K[:, :nb] = 0.0
+    rows = w[: BATCH_ROWS * C].reshape(BATCH_ROWS, C)
+    G, W, H, P = rows[_G // C : _G // C + 8], rows[_W // C], rows[_H // C : _H // C + 6], rows[_P // C : _P // C + 4]
 
     # axial term: eps = (a.a - 1)/2 with a = r' = sum_n s0_n e_n, deps/de_(2n+c) = s0_n a_c
     for p in range(ax_xi.shape[0]):
         c, _ = _coefficients(ax_xi[p])
+        wp = ax_w[p]
         for j in range(nb):
-            s0, s2 = c[0] * P[1, j], c[2] * P[1, j]
-            a0 = s0 * E[0, j] + c[1] * E[2, j] + s2 * E[4, j] + c[3] * E[6, j]
-            a1 = s0 * E[1, j] + c[1] * E[3, j] + s2 * E[5, j] + c[3] * E[7, j]
+            il = w[_P + C + j]
+            s0, s2 = c[0] * il, c[2] * il
+            a0 = _slope(w, j, s0, c[1], s2, c[3], 0)
+            a1 = _slope(w, j, s0, c[1], s2, c[3], 1)
             eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
-            w = ax_w[p] * L[j] * EA[j]
-            G[0, j], G[1, j], G[2, j], G[3, j] = s0 * a0, s0 * a1, c[1] * a0, c[1] * a1
-            G[4, j], G[5, j], G[6, j], G[7, j] = s2 * a0, s2 * a1, c[3] * a0, c[3] * a1
-            W[j] = w
-            H[0, j] = w * eps
-            for i in range(8):
-                F[i, j] += w * eps * G[i, j]
+            wt = wp * w[_L + j] * w[_EA + j]
+            w[_W + j] = wt
+            w[_H + j] = wt * eps
+            _gradient(w, 0, j, s0, 0.0, a0, a1, 0.0, 0.0, wt * eps)
+            _gradient(w, 1, j, c[1], 0.0, a0, a1, 0.0, 0.0, wt * eps)
+            _gradient(w, 2, j, s2, 0.0, a0, a1, 0.0, 0.0, wt * eps)
+            _gradient(w, 3, j, c[3], 0.0, a0, a1, 0.0, 0.0, wt * eps)
         if with_tangent:
-            _add_outer(K, G, W, nb)
+            _add_outer(G, W, K, nb)
             # eps times d2eps/de2 = s0 s0^T (x) I2
             for n in range(4):
                 for m in range(n, 4):
-                    un, um = UPPER[2 * n, 2 * m], UPPER[2 * n + 1, 2 * m + 1]
                     cc = c[n] * c[m]
-                    Lp = P[(n + 1) % 2 + (m + 1) % 2]
+                    Lp, kx, ky = P[(n + 1) % 2 + (m + 1) % 2], K[UPPER[2 * n, 2 * m]], K[UPPER[2 * n + 1, 2 * m + 1]]
                     for j in range(nb):
                         v = H[0, j] * cc * Lp[j]
-                        K[un, j] += v
-                        K[um, j] += v
+                        kx[j] += v
+                        ky[j] += v
 
     # bending term: kappa = c / nn with c = a x b (a = r', b = r'' = sum_n s1_n e_n), nn = a.a
     for p in range(bd_xi.shape[0]):
         c, d = _coefficients(bd_xi[p])
+        wp = bd_w[p]
         for j in range(nb):
-            s0, s2 = c[0] * P[1, j], c[2] * P[1, j]
-            t0, t1, t2, t3 = d[0] * P[2, j], d[1] * P[1, j], d[2] * P[2, j], d[3] * P[1, j]
-            a0 = s0 * E[0, j] + c[1] * E[2, j] + s2 * E[4, j] + c[3] * E[6, j]
-            a1 = s0 * E[1, j] + c[1] * E[3, j] + s2 * E[5, j] + c[3] * E[7, j]
-            b0 = t0 * E[0, j] + t1 * E[2, j] + t2 * E[4, j] + t3 * E[6, j]
-            b1 = t0 * E[1, j] + t1 * E[3, j] + t2 * E[5, j] + t3 * E[7, j]
+            il, il2 = w[_P + C + j], w[_P + 2 * C + j]
+            s0, s2 = c[0] * il, c[2] * il
+            t0, t1, t2, t3 = d[0] * il2, d[1] * il, d[2] * il2, d[3] * il
+            a0 = _slope(w, j, s0, c[1], s2, c[3], 0)
+            a1 = _slope(w, j, s0, c[1], s2, c[3], 1)
+            b0 = _slope(w, j, t0, t1, t2, t3, 0)
+            b1 = _slope(w, j, t0, t1, t2, t3, 1)
             inv = 1.0 / (a0 * a0 + a1 * a1)
             kappa = (a0 * b1 - a1 * b0) * inv
             # dkappa/da = J b / nn - 2 c a / nn^2, J = [[0, 1], [-1, 0]]; dkappa/db = -J a / nn
@@ -203,62 +249,61 @@ def elastic_forces(nb, E, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, F, K, with_tangen
             ka1 = (-b0 - 2.0 * kappa * a1) * inv
             kb0 = -a1 * inv
             kb1 = a0 * inv
-            w = bd_w[p] * L[j] * EI[j]
-            G[0, j], G[1, j] = s0 * ka0 + t0 * kb0, s0 * ka1 + t0 * kb1
-            G[2, j], G[3, j] = c[1] * ka0 + t1 * kb0, c[1] * ka1 + t1 * kb1
-            G[4, j], G[5, j] = s2 * ka0 + t2 * kb0, s2 * ka1 + t2 * kb1
-            G[6, j], G[7, j] = c[3] * ka0 + t3 * kb0, c[3] * ka1 + t3 * kb1
-            W[j] = w
-            for i in range(8):
-                F[i, j] += w * kappa * G[i, j]
-            if with_tangent:
-                # kappa w times the second derivatives of kappa(a, b) (d2kappa/db2 = 0):
-                # d2kappa/da2 and d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2
-                wk = w * kappa
-                inv2 = inv * inv
-                H[0, j] = wk * (-4.0 * b1 * a0 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a0 * a0 * inv2)
-                H[1, j] = wk * (-2.0 * (b1 * a1 - a0 * b0) * inv2 + 8.0 * kappa * a0 * a1 * inv2)
-                H[2, j] = wk * (4.0 * b0 * a1 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a1 * a1 * inv2)
-                H[3, j] = wk * 2.0 * a0 * a1 * inv2
-                H[4, j] = wk * (inv - 2.0 * a0 * a0 * inv2)
-                H[5, j] = wk * (-inv + 2.0 * a1 * a1 * inv2)
-                H[6, j] = -H[3, j]
+            wt = wp * w[_L + j] * w[_EI + j]
+            w[_W + j] = wt
+            _gradient(w, 0, j, s0, t0, ka0, ka1, kb0, kb1, wt * kappa)
+            _gradient(w, 1, j, c[1], t1, ka0, ka1, kb0, kb1, wt * kappa)
+            _gradient(w, 2, j, s2, t2, ka0, ka1, kb0, kb1, wt * kappa)
+            _gradient(w, 3, j, c[3], t3, ka0, ka1, kb0, kb1, wt * kappa)
+            # kappa wt times the second derivatives of kappa(a, b) (d2kappa/db2 = 0):
+            # d2kappa/da2 and d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2
+            wk = wt * kappa
+            inv2 = inv * inv
+            w[_H + j] = wk * (-4.0 * b1 * a0 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a0 * a0 * inv2)
+            w[_H + C + j] = wk * (-2.0 * (b1 * a1 - a0 * b0) * inv2 + 8.0 * kappa * a0 * a1 * inv2)
+            w[_H + 2 * C + j] = wk * (4.0 * b0 * a1 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a1 * a1 * inv2)
+            w[_H + 3 * C + j] = wk * 2.0 * a0 * a1 * inv2
+            w[_H + 4 * C + j] = wk * (inv - 2.0 * a0 * a0 * inv2)
+            w[_H + 5 * C + j] = wk * (-inv + 2.0 * a1 * a1 * inv2)
         if with_tangent:
-            _add_outer(K, G, W, nb)
+            _add_outer(G, W, K, nb)
             for n in range(4):
                 for m in range(n, 4):
-                    # s0_n s0_m, s0_n s1_m and s1_n s0_m carry 1/L^e and 1/L^(e + 1)
+                    # s0_n s0_m carries 1/L^e, s0_n s1_m and s1_n s0_m 1/L^(e + 1)
                     e = (n + 1) % 2 + (m + 1) % 2
                     cc, cd, dc = c[n] * c[m], c[n] * d[m], d[n] * c[m]
                     Le, Le1 = P[e], P[e + 1]
-                    u00, u01 = UPPER[2 * n, 2 * m], UPPER[2 * n, 2 * m + 1]
-                    u10, u11 = UPPER[2 * n + 1, 2 * m], UPPER[2 * n + 1, 2 * m + 1]
+                    k00, k01 = K[UPPER[2 * n, 2 * m]], K[UPPER[2 * n, 2 * m + 1]]
+                    k10, k11 = K[UPPER[2 * n + 1, 2 * m]], K[UPPER[2 * n + 1, 2 * m + 1]]
+                    h0, h1, h2, h3, h4, h5 = H[0], H[1], H[2], H[3], H[4], H[5]
                     for j in range(nb):
                         p11, p12, p21 = cc * Le[j], cd * Le1[j], dc * Le1[j]
-                        K[u00, j] += p11 * H[0, j] + (p12 + p21) * H[3, j]
-                        K[u11, j] += p11 * H[2, j] + (p12 + p21) * H[6, j]
-                        K[u01, j] += p11 * H[1, j] + p12 * H[4, j] + p21 * H[5, j]
-                        if m != n:  # (2n + 1, 2n) is the same entry as (2n, 2n + 1)
-                            K[u10, j] += p11 * H[1, j] + p12 * H[5, j] + p21 * H[4, j]
+                        k00[j] += p11 * h0[j] + (p12 + p21) * h3[j]
+                        k11[j] += p11 * h2[j] - (p12 + p21) * h3[j]
+                        k01[j] += p11 * h1[j] + p12 * h4[j] + p21 * h5[j]
+                    if m != n:  # (2n + 1, 2n) is the same entry as (2n, 2n + 1)
+                        for j in range(nb):
+                            k10[j] += cc * Le[j] * h1[j] + cd * Le1[j] * h5[j] + dc * Le1[j] * h4[j]
 
 
 @njit(cache=True, inline="always")
-def _add_outer(K, G, W, nb):
-    """K += W G G^T, element by element, on the packed upper triangle."""
+def _add_outer(G, W, K, nb):
+    """K += W G G^T on the packed upper triangle, element by element."""
     for u in range(PACKED):
-        gi, gj = G[UPPER_PAIRS[u, 0]], G[UPPER_PAIRS[u, 1]]
+        gi, gj, k = G[UPPER_PAIRS[u, 0]], G[UPPER_PAIRS[u, 1]], K[u]
         for j in range(nb):
-            K[u, j] += W[j] * gi[j] * gj[j]
+            k[j] += W[j] * gi[j] * gj[j]
 
 
 def element_force(e, L: float, EA: float, EI: float, integration: Integration, with_tangent: bool = True):
     """Elastic force (8,) and tangent (8, 8) (None without) of one element: elastic_forces for one."""
-    F, K = np.empty((8, 1)), np.empty((PACKED, 1))
+    w, K = batch_arrays()
+    rows = w.reshape(BATCH_ROWS, CHUNK)
+    rows[ROW_E : ROW_E + 8, 0] = e
+    rows[ROW_L, 0], rows[ROW_EA, 0], rows[ROW_EI, 0] = L, EA, EI
     ig = integration
-    rules = ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights
-    E = np.asarray(e, dtype=float).reshape(8, 1)
-    elastic_forces(1, E, np.array([L]), np.array([EA]), np.array([EI]), *rules, F, K, with_tangent, np.empty((20, 1)))
-    return F[:, 0], (K[UPPER, 0] if with_tangent else None)
+    elastic_forces(1, w, K, ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights, with_tangent)
+    return rows[ROW_F : ROW_F + 8, 0].copy(), (K[:, 0][UPPER] if with_tangent else None)
 
 
 _MASS_XI = np.zeros((4, 4))  # int S_i S_j dxi with S2, S4 taken per unit length: M = rhoA L D m D, D = diag(1, L, 1, L)
