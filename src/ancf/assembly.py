@@ -65,7 +65,7 @@ def assemble_elastic(
 ):  # fmt: skip
     """Add the elastic force to F (n,) and, if with_tangent, the tangent to K_data.
 
-    The elements go through the kernel CHUNK at a time. kpos (elements, 36, sides): where each
+    The elements go through the kernel CHUNK at a time. kpos (sides, 36, elements): where each
     entry of an element's packed tangent goes in K_data, for one or both triangles (-1: nowhere).
     identity[el] says the element's coordinates are the reduced coordinates element_dofs[el]
     (no transformation, none fixed): most elements, which take a shortcut. work is work_arrays().
@@ -114,12 +114,14 @@ def assemble_elastic(
                 for r in range(8):
                     for s in range(r, 8):
                         Ke[cable2d.UPPER[r, s], col] = kr[r, s]
-            for u in range(cable2d.PACKED):
-                v = Ke[u, col]
-                for side in range(kpos.shape[2]):
-                    p = kpos[el, u, side]
-                    if p >= 0:
-                        K_data[p] += v
+        if with_tangent:  # entry by entry: Ke and kpos are read in order
+            for side in range(kpos.shape[0]):
+                for u in range(cable2d.PACKED):
+                    ku, pu = Ke[u], kpos[side, u]
+                    for col in range(nb):
+                        p = pu[start + col]
+                        if p >= 0:
+                            K_data[p] += ku[col]
 
 
 @njit(cache=True)
@@ -178,7 +180,7 @@ class Assembler:
         self.pattern = pattern
         positions = pattern.positions(*self.element_entries())  # (el, 8, 8)
         i, j = cable2d.UPPER_PAIRS.T
-        self.kpos = np.stack([positions[:, i, j], np.where(i != j, positions[:, j, i], -1)], axis=2)
+        self.kpos = np.ascontiguousarray(np.stack([positions[:, i, j].T, np.where(i != j, positions[:, j, i], -1).T]))
         self.mass_data = np.zeros(pattern.nnz)
         kr = np.empty((8, 8))
         for el in range(self.mesh.n_elements):

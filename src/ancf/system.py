@@ -104,8 +104,8 @@ class System:
         keep = positions >= 0
         mass[positions[keep]] = self.mass_data[keep]
         kpos = moved(self.assembler.kpos)
-        if np.all((kpos[:, :, 0] < 0) | (kpos[:, :, 1] < 0)):  # one triangle: one position per entry
-            kpos = kpos.max(axis=2, keepdims=True)
+        if np.all((kpos[0] < 0) | (kpos[1] < 0)):  # one triangle: one position per entry
+            kpos = kpos.max(axis=0, keepdims=True)
         return self._kernel_args(mass, kpos, moved(self._jac_pos), moved(self._hess_pos))
 
     @property
