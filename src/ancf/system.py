@@ -7,7 +7,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 import numpy as np
 from numba import njit
 
-from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, work_arrays
+from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, total_elastic_energy, work_arrays
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -42,6 +42,20 @@ def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
         q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, element_dofs, identity, R, data, with_matrix, work
     )
     assemble_slope_constraints(q, lam, scale, idx, T, nj, nk, ct, st, n, R, data, jac_pos, hess_pos, with_matrix)
+
+
+@njit(cache=True)
+def energies(args, q, v, Mv):
+    """Kinetic, strain, and potential energy (gravity and constant loads) at q, v; Mv is work (n,)."""
+    (F_ext, mass_data, m_indptr, m_indices, m_values, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos,
+     element_dofs, identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
+    Mv[:] = 0.0
+    csr_matvec_add(m_indptr, m_indices, m_values, v, Mv, Mv.shape[0])
+    kinetic = potential = 0.0
+    for i in range(q.shape[0]):
+        kinetic += 0.5 * v[i] * Mv[i]
+        potential -= F_ext[i] * q[i]
+    return kinetic, total_elastic_energy(q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, work), potential
 
 
 class System:

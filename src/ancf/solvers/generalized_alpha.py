@@ -22,6 +22,7 @@ from typing import ClassVar
 import numpy as np
 from numba import njit
 
+from ancf.assembly import csr_matvec_add
 from ancf.errors import SolverError
 from ancf.joints import constraint_dofs, slope_constraint_values
 from ancf.solution import StepRecord, Trajectory
@@ -36,7 +37,7 @@ from ancf.solvers.linear import (
     band_solve_any,
     choose_solver,
 )
-from ancf.system import System, evaluate
+from ancf.system import System, energies, evaluate
 
 
 @dataclass(frozen=True)
@@ -149,9 +150,7 @@ class _Stepper:
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
-        self.Ma[:] = 0.0
-        self.system.add_mass_times(v, self.Ma)
-        return 0.5 * _dot(v, self.Ma), self.system.strain_energy(q), -_dot(self.F_ext, q)
+        return energies(self.system.kernel_args, q, v, self.Ma)
 
     def initial_state(self):
         """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
@@ -171,36 +170,26 @@ class _Stepper:
         return q, v, x[:n].copy(), x[:n].copy(), x[n:] * scale
 
     def step(self, q, v, a, aa, lam, h):
-        """One step of size h from (q, v, a, aa, lam); returns the new state, iterations, residual."""
-        s, g, nw = self.system, self.method, self.newton
-        am, af, beta, gamma = g.alpha_m, g.alpha_f, g.beta, g.gamma
-        beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
-        gamma_p = gamma / (beta * h)
-        scale = beta_p * self.m_typical + self.k_typical
-        # predictor: constant acceleration (on fine meshes, where this is far off after a spiky
-        # start, Newton restarts from rest: _start_at_rest)
-        a1 = a.copy()
-        aa1 = (a - am * aa) / (1.0 - am)
-        q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
-        v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
-        lam_hat = lam / scale
-        self.Ma[:] = 0.0
-        s.add_mass_times(a, self.Ma)
-        F_ref = max(np.sqrt(_dot(self.F_ext, self.F_ext)), np.sqrt(_dot(self.Ma, self.Ma)), 1e-300)
-        coefficients = np.array([beta_p, gamma_p, 1.0 / (beta * h * h), scale, F_ref, self.x_scale])
+        """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
+        g, nw = self.method, self.newton
+        params = np.array([g.alpha_m, g.alpha_f, g.beta, g.gamma, self.m_typical, self.k_typical, self.x_scale])
         settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified)
-        state = (q1, v1, a1, aa1, lam_hat)
         if isinstance(self.solver, BandedLU):
             b = self.solver
-            verdict, it, r, worst, factorizations = _newton_banded(
-                self.band_args, *state, q, coefficients, *settings, self.R,
-                b.U, b.B, b.kl, b.ku, b.piv, b.last, b.order, b.work, self.dx,
+            verdict, it, r, worst, factorizations, state, scale, energy = _step_banded(
+                self.band_args, q, v, a, aa, lam, h, params, *settings, self.R,
+                b.U, b.B, b.kl, b.ku, b.piv, b.last, b.order, b.work, self.dx, self.Ma,
             )  # fmt: skip
         else:
+            coefficients = _step_coefficients(self.system.kernel_args, a, h, params, self.Ma)
+            state = _predict(q, v, a, aa, lam, h, params, coefficients)
             verdict, it, r, worst, factorizations = self._newton_python(state, q, coefficients, settings)
+            scale = coefficients[3]
+            energy = energies(self.system.kernel_args, state[0], state[1], self.Ma)
         self.n_factorizations += factorizations
         if verdict == CONVERGED:
-            return q1, v1, a1, aa1, lam_hat * scale, it, r
+            q1, v1, a1, aa1, lam_hat = state
+            return q1, v1, a1, aa1, lam_hat * scale, it, r, energy
         raise _Failure(_FAILURES[verdict].format(nw.max_iterations), r, worst)
 
     def _newton_python(self, state, q, coefficients, settings):
@@ -344,6 +333,58 @@ def _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n):
 
 
 @njit(cache=True)
+def _step_coefficients(args, a, h, params, Ma):
+    """[beta', gamma', 1 / (beta h^2), scale of the constraint rows, reference force, size scale] of a step.
+
+    params: alpha_m, alpha_f, beta, gamma, typical mass and stiffness entry, 1 + structure size.
+    The reference force of the residual is the larger of |F_ext| and |M a| at the step's start.
+    """
+    am, af, beta, gamma, m_typical, k_typical, x_scale = params
+    beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
+    F_ext = args[0]
+    Ma[:] = 0.0
+    csr_matvec_add(args[2], args[3], args[4], a, Ma, Ma.shape[0])
+    F_ref = max(np.sqrt(_dot(F_ext, F_ext)), np.sqrt(_dot(Ma, Ma)), 1e-300)
+    return np.array([beta_p, gamma / (beta * h), 1.0 / (beta * h * h), beta_p * m_typical + k_typical, F_ref, x_scale])
+
+
+@njit(cache=True)
+def _predict(q, v, a, aa, lam, h, params, coefficients):
+    """Newton's start (q1, v1, a1, aa1, lam / scale): constant acceleration.
+
+    On fine meshes, where this is far off after a spiky start, Newton restarts from rest
+    (_start_at_rest).
+    """
+    am, beta, gamma = params[0], params[2], params[3]
+    a1 = a.copy()
+    aa1 = (a - am * aa) / (1.0 - am)
+    q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
+    v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
+    return q1, v1, a1, aa1, lam / coefficients[3]
+
+
+@njit(cache=True)
+def _step_banded(
+    args, q, v, a, aa, lam, h, params, rtol, xtol, max_iterations, modified, R, U, B, kl, ku, piv, last, order,
+    work, dx, Ma,
+):  # fmt: skip
+    """One step with the banded solver, compiled whole (predictor, Newton, energies): one call a step.
+
+    Returns verdict, iterations, r, worst, factorizations, the state (q1, v1, a1, aa1, lam / scale),
+    scale and the energies (T, U, V) at the new state.
+    """
+    coefficients = _step_coefficients(args, a, h, params, Ma)
+    q1, v1, a1, aa1, lam_hat = _predict(q, v, a, aa, lam, h, params, coefficients)
+    verdict, it, r, worst, factorizations = _newton_banded(
+        args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R,
+        U, B, kl, ku, piv, last, order, work, dx,
+    )  # fmt: skip
+    return (
+        verdict, it, r, worst, factorizations, (q1, v1, a1, aa1, lam_hat), coefficients[3], energies(args, q1, v1, Ma)
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def _newton_banded(
     args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R,
     U, B, kl, ku, piv, last, order, work, dx,
@@ -471,8 +512,7 @@ def solve_dynamic(
         while t < t_next - 1e-12 * t_next:
             h = min(h, t_next - t)
             try:
-                *new, its, r = stepper.step(*state, h)
-                T, U, V = stepper.energies(new[0], new[1])
+                *new, its, r, (T, U, V) = stepper.step(*state, h)
                 if T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V)):
                     raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
                 if adaptive:
