@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import inspect
 import json
 import math
 import os
@@ -638,13 +637,15 @@ def _best_time(fn, min_time: float = 0.2) -> float:
 def kernel_times(system, traj, t: float) -> dict:
     """Time the parts of one Newton iteration at the state of instant t (ms per call).
 
-    Calls System.evaluate and the chosen linear solver's factor and solve, each through its Python
-    method (a few microseconds of call overhead each); returns {"error": ...} if they changed.
+    With the banded solver as in the compiled Newton loop: evaluate writes Newton's matrix
+    straight into the band, factor is LDL^T (LU if that meets a tiny pivot), solve includes the
+    renumbering of the right-hand side. Returns {"error": ...} if ancf's internals changed.
     """
     try:
         import ancf
         from ancf.solvers import generalized_alpha as ga
         from ancf.solvers import linear
+        from ancf.system import evaluate
 
         st = ga._Stepper(system, ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON), "auto")
         solver = st.solver
@@ -653,32 +654,49 @@ def kernel_times(system, traj, t: float) -> dict:
         scale = beta_p * st.m_typical + st.k_typical
         i = traj.index(t)
         q, a, lam = traj.q[i].copy(), traj.a[i].copy(), traj.lam[i] / scale
-        R, data = st.R, st.data
-        out = {
-            "evaluate": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, data)),
-            "evaluate R only": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, None)),
-        }
-        system.evaluate(q, a, lam, scale, beta_p, R, data)
-        label = solver.name + (f", band {solver.bandwidth}" if hasattr(solver, "bandwidth") else "")
-        if isinstance(solver, linear.BandedLU) and hasattr(linear, "band_factor_any"):
-            # as the compiled Newton loop: LDL^T, LU if that meets a tiny pivot
-            b, work = solver, solver.work
-            values = dict(B=b.B, kl=b.kl, ku=b.ku, piv=b.piv, last=b.last, flat_pos=b.flat_pos, data=data)
-            values["definite"] = system.m == 0  # an earlier version tried LDL^T only without multipliers
-            params = inspect.signature(linear.band_factor_any.py_func).parameters
-            fargs = [values[p] for p in params]
-            ldlt = linear.band_factor_any(*fargs)[1]
-
-            def solve():
-                work[:] = R[b.order]
-                linear.band_solve_any(b.B, b.kl, b.ku, b.piv, b.last, ldlt, work)
-
-            out["solve"] = _best_time(solve)
-            out["factor"] = _best_time(lambda: linear.band_factor_any(*fargs))
-            label = f"banded {'LDL^T' if ldlt else 'LU'}, band {b.bandwidth}"
-        else:
+        R = st.R
+        if not isinstance(solver, linear.BandedLU):
+            data = st.data
+            out = {
+                "evaluate": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, data)),
+                "evaluate R only": _best_time(lambda: system.evaluate(q, a, lam, scale, beta_p, R, None)),
+            }
+            system.evaluate(q, a, lam, scale, beta_p, R, data)
             out["factor"] = _best_time(lambda: solver.factor(data))
             out["solve"] = _best_time(lambda: solver.solve(R))
+            label = solver.name
+        else:
+            b, args = solver, st.band_args
+            U, data = b.U, b.U.reshape(-1)
+            out = {
+                "evaluate": _best_time(lambda: evaluate(args, q, a, lam, scale, beta_p, R, data, True)),
+                "evaluate R only": _best_time(lambda: evaluate(args, q, a, lam, scale, beta_p, R, R[:0], False)),
+            }
+            evaluate(args, q, a, lam, scale, beta_p, R, data, True)
+            U0 = U.copy()
+
+            def refill():
+                U[:] = U0
+
+            def factor():
+                refill()
+                if not linear.band_ldlt(U):
+                    refill()
+                    linear.band_from_upper(U, b.B, b.kl)
+                    linear.band_factor(b.B, b.kl, b.ku, b.piv, b.last)
+
+            ldlt = linear.band_ldlt(U0.copy())
+            factor()
+            work = b.work
+
+            def solve():
+                work[: system.N] = R[b.order]
+                work[system.N :] = 0.0
+                linear.band_solve_any(U, b.B, b.kl, b.ku, b.piv, b.last, ldlt, work)
+
+            out["solve"] = _best_time(solve)
+            out["factor"] = max(0.0, _best_time(factor) - _best_time(refill))
+            label = f"banded {'LDL^T' if ldlt else 'LU'}, half-band {b.ku}"
         out = {k: 1e3 * v for k, v in out.items()}
         out["solver"] = label
         return out
@@ -691,7 +709,8 @@ def profile(sizes, methods) -> dict:
     warm_up()
     out = {}
     print("Where ancf's solve_dynamic spends its time. cProfile, one run each, % of the profiled total:")
-    print("  Newton: the compiled Newton loop of all steps (_Stepper.step); energy: the energy check after every step;")
+    print("  Newton: every step (_Stepper.step: one compiled call with predictor, Newton and the energies that the")
+    print("  energy check needs); energy: energies of the recorded instants;")
     print(
         "  start: consistent initial accelerations (sparse LU) and work arrays; driver: the time-step loop in Python."
     )
@@ -739,9 +758,9 @@ def profile(sizes, methods) -> dict:
     print()
     print(f"One Newton iteration, its parts timed alone at the state of t = {T_STRAIN} s (ms per call):")
     print("  evaluate: residual and Newton's matrix (mass, element forces and tangents, constraints), compiled;")
-    print("  R only: the residual alone; factor (including the scatter into its storage) and solve: the linear")
+    print("  R only: the residual alone; factor (evaluate assembles straight into its storage) and solve: the linear")
     print("  solver; sum: evaluate + factor + solve; measured: solve_dynamic's time / Newton iterations (it")
-    print("  includes the extra evaluation per step that finds convergence, the energy check and the driver).")
+    print("  includes the predictor, the energies of every step and the driver).")
     print(
         f"{'el./member':>10} {'method':<14} {'evaluate':>9} {'R only':>8} {'factor':>8} {'solve':>8} {'sum':>8} "
         f"{'measured':>9} {'evaluate':>9} {'factor':>7} {'solve':>6}  linear solver"
