@@ -19,7 +19,7 @@ def force(e, name, with_tangent=True, EA=EA, EI=EI):
 
 
 def energy(e, name, EA=EA, EI=EI):
-    return cable2d.elastic_energy(e, L, EA, EI, *rules(name), np.empty((4, 4)))
+    return cable2d.element_energy(e, L, EA, EI, cable2d.integration(name))
 
 
 def straight(L=L):
@@ -46,6 +46,45 @@ def test_tangent_is_the_derivative_of_the_force(name, seed):
         k_fd[:, i] = (force(ep, name, False)[0] - force(em, name, False)[0]) / (2 * h)
     assert np.abs(k - k_fd).max() < 1e-6 * np.abs(k).max()
     assert np.abs(k - k.T).max() < 1e-12 * np.abs(k).max()
+
+
+@pytest.mark.parametrize("name", cable2d.INTEGRATIONS)
+def test_a_batch_of_elements_gives_each_its_own_force_and_tangent(name):
+    """elastic_forces on a full chunk of different elements (lengths, sections, deformations)
+    equals the kernel run on each element alone."""
+    rng = np.random.default_rng(3)
+    nb = cable2d.CHUNK
+    w, K = cable2d.batch_arrays()
+    rows = w.reshape(cable2d.BATCH_ROWS, cable2d.CHUNK)
+    lengths, EAs, EIs = rng.uniform(0.1, 2.0, nb), rng.uniform(1e3, 1e6, nb), rng.uniform(0.1, 10.0, nb)
+    elements = np.stack(
+        [large_deformation(100 + j) * np.array([s, s, 1, 1, s, s, 1, 1]) / L for j, s in enumerate(lengths)]
+    )
+    rows[cable2d.ROW_E : cable2d.ROW_E + 8] = elements.T
+    rows[cable2d.ROW_L], rows[cable2d.ROW_EA], rows[cable2d.ROW_EI] = lengths, EAs, EIs
+    cable2d.elastic_forces(nb, w, K, *rules(name), True)
+    for j in (0, 1, 17, nb - 1):
+        f, k = cable2d.element_force(elements[j], lengths[j], EAs[j], EIs[j], cable2d.integration(name))
+        assert np.abs(rows[cable2d.ROW_F : cable2d.ROW_F + 8, j] - f).max() <= 1e-14 * np.abs(f).max()
+        assert np.abs(K[:, j][cable2d.UPPER] - k).max() <= 1e-14 * np.abs(k).max()
+
+
+def test_batched_inertia_and_kinetic_energy_match_the_mass_matrix():
+    rng = np.random.default_rng(4)
+    nb = 5
+    w, _ = cable2d.batch_arrays()
+    rows = w.reshape(cable2d.BATCH_ROWS, cable2d.CHUNK)
+    lengths, rho_A = rng.uniform(0.1, 2.0, nb), rng.uniform(1.0, 10.0, nb)
+    rates = rng.standard_normal((nb, 8))
+    rows[cable2d.ROW_A : cable2d.ROW_A + 8, :nb] = rates.T
+    rows[cable2d.ROW_L, :nb], rows[cable2d.ROW_RA, :nb] = lengths, rho_A
+    rows[cable2d.ROW_F : cable2d.ROW_F + 8] = 0.0
+    cable2d.inertia_forces(nb, w)
+    kinetic, _ = cable2d.element_energies(nb, w, *rules("lobatto"))
+    M = [cable2d.mass_matrix(lengths[j], rho_A[j]) for j in range(nb)]
+    expected = np.stack([M[j] @ rates[j] for j in range(nb)])
+    assert np.abs(rows[cable2d.ROW_F : cable2d.ROW_F + 8, :nb].T - expected).max() <= 1e-13 * np.abs(expected).max()
+    assert kinetic == pytest.approx(sum(0.5 * rates[j] @ M[j] @ rates[j] for j in range(nb)), rel=1e-13)
 
 
 @pytest.mark.parametrize("name", cable2d.INTEGRATIONS)
@@ -109,7 +148,7 @@ def test_bending_of_an_arc_is_its_curvature_squared():
     radius, angle = 2.0, 0.15
     e = circular_arc(radius, angle)
     arc_length = radius * angle  # the element's undeformed length is the arc length
-    U = cable2d.elastic_energy(e, arc_length, 0.0, EI, *rules("gauss")[:2], *rules("gauss")[2:], np.empty((4, 4)))
+    U = cable2d.element_energy(e, arc_length, 0.0, EI, cable2d.integration("gauss"))
     exact = 0.5 * EI * arc_length / radius**2
     assert abs(U - exact) < 1e-4 * exact  # the cubic only approximates the arc
 

@@ -15,20 +15,20 @@ from ancf.mesh import Mesh
 
 
 def work_arrays() -> tuple[np.ndarray, np.ndarray]:
-    """The work arrays of assemble_elastic and total_elastic_energy: the kernel's batch array
-    (with room for one element's tangent before and after its transformation) and tangents."""
+    """The work arrays of assemble_elements and total_energies: the kernels' batch array (with
+    room for one element's tangent before and after its transformation) and tangents."""
     w, K = cable2d.batch_arrays()
     return np.concatenate([w, np.zeros(128)]), K
 
 
 @njit(cache=True, inline="always")
 def _gather(q, idx, T, offset, node_a, node_b, E, col):
-    """Element coordinates (8,) from reduced coordinates q into column col of E."""
+    """Element coordinates (8,) from reduced coordinates q into column col of E (offset None: rates)."""
     for a in range(2):
         node = node_a if a == 0 else node_b
         for blk in range(2):
             for c in range(2):
-                v = offset[node, blk, c]
+                v = 0.0 if offset is None else offset[node, blk, c]
                 for j in range(2):
                     d = idx[node, blk, j]
                     if d >= 0:
@@ -58,37 +58,52 @@ def _reduce_matrix(k, T, node_a, node_b, kr):
             kr[r, s] = v
 
 
-@njit(cache=True)
-def assemble_elastic(
-    q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, kpos, element_dofs, identity, F, K_data,
-    with_tangent, work,
-):  # fmt: skip
-    """Add the elastic force to F (n,) and, if with_tangent, the tangent to K_data.
+@njit(cache=True, inline="always")
+def _load_chunk(q, rate, elements, start, nb, batch):
+    """Coordinates q and rates (velocities or accelerations; None: not needed) of elements
+    start .. start + nb - 1, and their properties, into the rows of the batch array."""
+    idx, T, offset, element_nodes, L, EA, EI, rho_A, element_dofs, identity = elements[:10]
+    E, A = batch[cable2d.ROW_E : cable2d.ROW_E + 8], batch[cable2d.ROW_A : cable2d.ROW_A + 8]
+    for col in range(nb):
+        el = start + col
+        if identity[el]:
+            for i in range(8):
+                E[i, col] = q[element_dofs[el, i]]
+                if rate is not None:
+                    A[i, col] = rate[element_dofs[el, i]]
+        else:
+            _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, col)
+            if rate is not None:
+                _gather(rate, idx, T, None, element_nodes[el, 0], element_nodes[el, 1], A, col)
+        batch[cable2d.ROW_L, col], batch[cable2d.ROW_EA, col] = L[el], EA[el]
+        batch[cable2d.ROW_EI, col], batch[cable2d.ROW_RA, col] = EI[el], rho_A[el]
 
-    The elements go through the kernel CHUNK at a time. kpos (sides, 36, elements): where each
-    entry of an element's packed tangent goes in K_data, for one or both triangles (-1: nowhere).
-    identity[el] says the element's coordinates are the reduced coordinates element_dofs[el]
-    (no transformation, none fixed): most elements, which take a shortcut. work is work_arrays().
+
+@njit(cache=True)
+def assemble_elements(q, a, elements, kpos, F, K_data, with_tangent, work):
+    """Add the elastic force at q and, unless a is None, the inertia force M a to F (n,); if
+    with_tangent, add the elastic tangent to K_data.
+
+    elements is Assembler.elements. The elements go through the kernels CHUNK at a time.
+    kpos (sides, 36, elements): where each entry of an element's packed tangent goes in K_data,
+    for one or both triangles (-1: nowhere). identity[el] says the element's coordinates are the
+    reduced coordinates element_dofs[el] (no transformation, none fixed): most elements, which
+    take a shortcut. work is work_arrays().
     """
+    idx, T, offset, element_nodes, L, EA, EI, rho_A, element_dofs, identity, ax_xi, ax_w, bd_xi, bd_w = elements
     work, Ke = work
     CHUNK = cable2d.CHUNK
     batch = work[: cable2d.BATCH_ROWS * CHUNK].reshape(cable2d.BATCH_ROWS, CHUNK)
-    E, Fe = batch[cable2d.ROW_E : cable2d.ROW_E + 8], batch[cable2d.ROW_F : cable2d.ROW_F + 8]
-    Lc, EAc, EIc = batch[cable2d.ROW_L], batch[cable2d.ROW_EA], batch[cable2d.ROW_EI]
+    Fe = batch[cable2d.ROW_F : cable2d.ROW_F + 8]
     k = work[-128:-64].reshape(8, 8)
     kr = work[-64:].reshape(8, 8)
     n_el = element_nodes.shape[0]
     for start in range(0, n_el, CHUNK):
         nb = min(CHUNK, n_el - start)
-        for col in range(nb):
-            el = start + col
-            if identity[el]:
-                for i in range(8):
-                    E[i, col] = q[element_dofs[el, i]]
-            else:
-                _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, col)
-            Lc[col], EAc[col], EIc[col] = L[el], EA[el], EI[el]
+        _load_chunk(q, a, elements, start, nb, batch)
         cable2d.elastic_forces(nb, work, Ke, ax_xi, ax_w, bd_xi, bd_w, with_tangent)
+        if a is not None:
+            cable2d.inertia_forces(nb, work)
         for col in range(nb):
             el = start + col
             na, nb_ = element_nodes[el, 0], element_nodes[el, 1]
@@ -96,17 +111,15 @@ def assemble_elastic(
                 for i in range(8):
                     F[element_dofs[el, i]] += Fe[i, col]
             else:
-                for a in range(2):
-                    node = na if a == 0 else nb_
+                for a_ in range(2):
+                    node = na if a_ == 0 else nb_
                     for blk in range(2):
-                        r = 4 * a + 2 * blk
+                        r = 4 * a_ + 2 * blk
                         for j in range(2):
                             d = idx[node, blk, j]
                             if d >= 0:
                                 F[d] += T[node, blk, 0, j] * Fe[r, col] + T[node, blk, 1, j] * Fe[r + 1, col]
-            if not with_tangent:
-                continue
-            if not identity[el]:  # transform the element's tangent: unpack, T_e^T k T_e, pack
+            if with_tangent and not identity[el]:  # transform the element's tangent: unpack, T_e^T k T_e, pack
                 for r in range(8):
                     for s in range(8):
                         k[r, s] = Ke[cable2d.UPPER[r, s], col]
@@ -125,16 +138,20 @@ def assemble_elastic(
 
 
 @njit(cache=True)
-def total_elastic_energy(q, idx, T, offset, element_nodes, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, work):
-    """Strain energy of all elements."""
-    batch = work[0][: cable2d.BATCH_ROWS * cable2d.CHUNK].reshape(cable2d.BATCH_ROWS, cable2d.CHUNK)
-    E = batch[0:8]
-    scratch = batch[8:10, :4]
-    U = 0.0
-    for el in range(element_nodes.shape[0]):
-        _gather(q, idx, T, offset, element_nodes[el, 0], element_nodes[el, 1], E, 0)
-        U += cable2d.elastic_energy(E[:, 0], L[el], EA[el], EI[el], ax_xi, ax_w, bd_xi, bd_w, scratch)
-    return U
+def total_energies(q, v, elements, work):
+    """Kinetic and strain energy of all elements at coordinates q and velocities v."""
+    ax_xi, ax_w, bd_xi, bd_w = elements[10:]
+    w = work[0]
+    batch = w[: cable2d.BATCH_ROWS * cable2d.CHUNK].reshape(cable2d.BATCH_ROWS, cable2d.CHUNK)
+    kinetic = strain = 0.0
+    n_el = elements[3].shape[0]
+    for start in range(0, n_el, cable2d.CHUNK):
+        nb = min(cable2d.CHUNK, n_el - start)
+        _load_chunk(q, v, elements, start, nb, batch)
+        T, U = cable2d.element_energies(nb, w, ax_xi, ax_w, bd_xi, bd_w)
+        kinetic += T
+        strain += U
+    return kinetic, strain
 
 
 class Assembler:
@@ -190,21 +207,24 @@ class Assembler:
             p = positions[el]
             np.add.at(self.mass_data, p[p >= 0], kr[p >= 0])
 
-    def _args(self):
+    @property
+    def elements(self) -> tuple:
+        """The element arrays of assemble_elements and total_energies."""
         c, m = self.cmap, self.mesh
-        return (c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI, *self._rules)
+        return (
+            c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI, m.element_rho_A,
+            self.element_dofs, self.identity, *self._rules,
+        )  # fmt: skip
 
     def elastic(self, q: np.ndarray, F: np.ndarray, K_data: np.ndarray | None) -> None:
         """Add the elastic force at q to F and, unless K_data is None, the tangent to K_data."""
         with_tangent = K_data is not None
-        if K_data is None:
-            K_data = np.empty(0)
-        assemble_elastic(
-            q, *self._args(), self.kpos, self.element_dofs, self.identity, F, K_data, with_tangent, self._work
+        assemble_elements(
+            q, None, self.elements, self.kpos, F, np.empty(0) if K_data is None else K_data, with_tangent, self._work
         )
 
     def strain_energy(self, q: np.ndarray) -> float:
-        return total_elastic_energy(q, *self._args(), self._work)
+        return total_energies(q, np.zeros_like(q), self.elements, self._work)[1]
 
     def reduce_vector(self, element_vectors) -> np.ndarray:
         """B^T f of one element vector f (8,) per element (position-independent loads)."""

@@ -7,7 +7,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 import numpy as np
 from numba import njit
 
-from ancf.assembly import Assembler, Pattern, assemble_elastic, csr_matvec_add, total_elastic_energy, work_arrays
+from ancf.assembly import Assembler, Pattern, assemble_elements, csr_matvec_add, total_energies, work_arrays
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -26,36 +26,32 @@ from ancf.model import Structure
 def evaluate(args, q, a, lam, scale, mass_factor, R, data, with_matrix):
     """R = [M a + F_int(q) - F_ext + scale C_q^T lam, scale C(q)]; data = mass_factor M + K + constraint terms.
 
-    args is System.kernel_args: every constant array of the system, for compiled solvers.
+    args is System.kernel_args: every constant array of the system, for compiled solvers (F_ext,
+    mass_data, the element arrays, the tangent positions, work arrays, the constraints, M in CSR).
     """
-    (F_ext, mass_data, m_indptr, m_indices, m_values, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos,
-     element_dofs, identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
+    F_ext, mass_data, elements, kpos, work, constraints, _ = args
+    idx, T = elements[0], elements[1]
     n = F_ext.shape[0]
     R[:] = 0.0
     for i in range(n):
         R[i] = -F_ext[i]
-    csr_matvec_add(m_indptr, m_indices, m_values, a, R, n)
     if with_matrix:
         for p in range(data.shape[0]):
             data[p] = mass_factor * mass_data[p]
-    assemble_elastic(
-        q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos, element_dofs, identity, R, data, with_matrix, work
-    )
+    assemble_elements(q, a, elements, kpos, R, data, with_matrix, work)
+    nj, nk, ct, st, jac_pos, hess_pos = constraints
     assemble_slope_constraints(q, lam, scale, idx, T, nj, nk, ct, st, n, R, data, jac_pos, hess_pos, with_matrix)
 
 
 @njit(cache=True)
-def energies(args, q, v, Mv):
-    """Kinetic, strain, and potential energy (gravity and constant loads) at q, v; Mv is work (n,)."""
-    (F_ext, mass_data, m_indptr, m_indices, m_values, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, kpos,
-     element_dofs, identity, work, nj, nk, ct, st, jac_pos, hess_pos) = args  # fmt: skip
-    Mv[:] = 0.0
-    csr_matvec_add(m_indptr, m_indices, m_values, v, Mv, Mv.shape[0])
-    kinetic = potential = 0.0
+def energies(args, q, v):
+    """Kinetic, strain, and potential energy (gravity and constant loads) at q, v."""
+    F_ext, elements, work = args[0], args[2], args[4]
+    kinetic, strain = total_energies(q, v, elements, work)
+    potential = 0.0
     for i in range(q.shape[0]):
-        kinetic += 0.5 * v[i] * Mv[i]
         potential -= F_ext[i] * q[i]
-    return kinetic, total_elastic_energy(q, idx, T, offset, en, L, EA, EI, axx, axw, bdx, bdw, work), potential
+    return kinetic, strain, potential
 
 
 class System:
@@ -97,15 +93,10 @@ class System:
 
     def _kernel_args(self, mass_data, kpos, jac_pos, hess_pos) -> tuple:
         """The arguments of `evaluate` with Newton's matrix stored as mass_data and the positions say."""
-        c, m, ig = self.cmap, self.mesh, self.integration
-        cons = c.constraints
-        return (
-            self.external_force, mass_data, self.mass.indptr, self.mass.indices, self.mass.data,
-            c.idx, c.T, c.offset, m.element_nodes, m.element_length, m.element_EA, m.element_EI,
-            ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights,
-            kpos, self.assembler.element_dofs, self.assembler.identity, work_arrays(),
-            cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, jac_pos, hess_pos,
-        )  # fmt: skip
+        cons = self.cmap.constraints
+        constraints = (cons.node_j, cons.node_k, cons.cos_theta, cons.sin_theta, jac_pos, hess_pos)
+        mass = (self.mass.indptr, self.mass.indices, self.mass.data)
+        return (self.external_force, mass_data, self.assembler.elements, kpos, work_arrays(), constraints, mass)
 
     def kernel_args_for(self, positions: np.ndarray, size: int) -> tuple:
         """kernel_args for a matrix stored elsewhere: the entry at data[p] of the CSR pattern goes

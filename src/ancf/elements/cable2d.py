@@ -60,17 +60,25 @@ def shape_functions(xi, L, S):
 
 
 @njit(cache=True, inline="always")
+def _coefficients(xi):
+    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L, as 4-tuples c and d.
+
+    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) for the Hermite functions
+    of shape_functions.
+    """
+    c0, c1, c3 = 6.0 * xi * xi - 6.0 * xi, 1.0 - 4.0 * xi + 3.0 * xi * xi, 3.0 * xi * xi - 2.0 * xi
+    d0, d1, d3 = 12.0 * xi - 6.0, 6.0 * xi - 4.0, 6.0 * xi - 2.0
+    return (c0, c1, -c0, c3), (d0, d1, -d0, d3)
+
+
+@njit(cache=True, inline="always")
 def _derivatives_into(xi, inv_L, s):
     """dS/ds into s[0, :4] and d2S/ds2 into s[1, :4] (indexing, not views; no divisions)."""
-    xi2 = xi * xi
-    s[0, 0] = (-6.0 * xi + 6.0 * xi2) * inv_L
-    s[0, 1] = 1.0 - 4.0 * xi + 3.0 * xi2
-    s[0, 2] = (6.0 * xi - 6.0 * xi2) * inv_L
-    s[0, 3] = 3.0 * xi2 - 2.0 * xi
-    s[1, 0] = (-6.0 + 12.0 * xi) * inv_L * inv_L
-    s[1, 1] = (-4.0 + 6.0 * xi) * inv_L
-    s[1, 2] = (6.0 - 12.0 * xi) * inv_L * inv_L
-    s[1, 3] = (6.0 * xi - 2.0) * inv_L
+    c, d = _coefficients(xi)
+    for n in range(4):
+        lower = inv_L if n % 2 == 0 else 1.0  # dS_n/ds = c_n / L^(1 - n % 2), d2S_n/ds2 = d_n / L^(2 - n % 2)
+        s[0, n] = c[n] * lower
+        s[1, n] = d[n] * lower * inv_L
 
 
 @njit(cache=True, inline="always")
@@ -95,24 +103,6 @@ def strain_curvature(e, L, xi, out):
     out[2] = np.sqrt(n)
 
 
-@njit(cache=True)
-def elastic_energy(e, L, EA, EI, ax_xi, ax_w, bd_xi, bd_w, scratch):
-    """Strain energy of one element; scratch is a (2, 4) or larger work array."""
-    inv_L = 1.0 / L
-    U = 0.0
-    for p in range(ax_xi.shape[0]):
-        _derivatives_into(ax_xi[p], inv_L, scratch)
-        a0, a1, _, _ = _r_derivatives(e, scratch)
-        eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
-        U += 0.5 * ax_w[p] * L * EA * eps * eps
-    for p in range(bd_xi.shape[0]):
-        _derivatives_into(bd_xi[p], inv_L, scratch)
-        a0, a1, b0, b1 = _r_derivatives(e, scratch)
-        kappa = (a0 * b1 - a1 * b0) / (a0 * a0 + a1 * a1)
-        U += 0.5 * bd_w[p] * L * EI * kappa * kappa
-    return U
-
-
 # Packed upper triangle of a symmetric 8 x 8 element matrix: entry (i, j), i <= j, at UPPER[i, j]
 # (and UPPER[j, i]) of a 36-vector; UPPER_PAIRS[u] is the (i, j) of entry u.
 UPPER = np.zeros((8, 8), dtype=np.int64)
@@ -122,35 +112,31 @@ for _i in range(8):
 PACKED = 36
 UPPER_PAIRS = np.array([(i, j) for i in range(8) for j in range(i, 8)], dtype=np.int64)
 
-# The batched kernel works on up to CHUNK elements at once in one flat work array of BATCH_ROWS
+# The batched kernels work on up to CHUNK elements at once in one flat work array of BATCH_ROWS
 # rows of CHUNK values, row r at [r * CHUNK, (r + 1) * CHUNK), one value per element. Inputs: E
-# (8 rows: the element coordinates), L, EA, EI; output: F (8 rows: the force); the rest is
-# scratch. The packed tangents go to their own (36, CHUNK) array K. All offsets in the work
-# array are compile-time constants, so the compiler can see that its rows do not overlap and run
-# the loops over elements in SIMD registers.
+# (8 rows: the element coordinates), A (8 rows: their accelerations or velocities), L, EA, EI,
+# RA (rho A); output: F (8 rows: the force); the rest is scratch. The packed tangents go to their
+# own (36, CHUNK) array K. All offsets in the work array are compile-time constants, so the
+# compiler can see that its rows do not overlap and run the loops over elements in SIMD registers.
 CHUNK = 64
-ROW_E, ROW_L, ROW_EA, ROW_EI, ROW_F = 0, 8, 9, 10, 11
-_G, _W, _H, _P = 19 * CHUNK, 27 * CHUNK, 28 * CHUNK, 34 * CHUNK  # scratch rows (offsets)
-BATCH_ROWS = 38
-_E, _L, _EA, _EI, _F = (r * CHUNK for r in (ROW_E, ROW_L, ROW_EA, ROW_EI, ROW_F))
+ROW_E, ROW_A, ROW_L, ROW_EA, ROW_EI, ROW_RA, ROW_F = 0, 8, 16, 17, 18, 19, 20
+_G, _W, _H, _P = 28 * CHUNK, 36 * CHUNK, 37 * CHUNK, 43 * CHUNK  # scratch rows (offsets)
+BATCH_ROWS = 47
+_E, _A, _L, _EA, _EI, _RA, _F = (r * CHUNK for r in (ROW_E, ROW_A, ROW_L, ROW_EA, ROW_EI, ROW_RA, ROW_F))
+
+
+_MASS_XI = np.zeros((4, 4))  # int S_i S_j dxi with S2, S4 taken per unit length: M = rhoA L D m D, D = diag(1, L, 1, L)
+_rule = gauss(4)
+for _xi, _w in zip(_rule.points, _rule.weights):
+    _S = np.empty(4)
+    shape_functions(_xi, 1.0, _S)
+    _MASS_XI += _w * np.outer(_S, _S)
 
 
 def batch_arrays() -> tuple[np.ndarray, np.ndarray]:
     """The flat work array of elastic_forces (.reshape(BATCH_ROWS, CHUNK) views it row by row)
     and the array K of its tangents."""
     return np.zeros(BATCH_ROWS * CHUNK), np.zeros((PACKED, CHUNK))
-
-
-@njit(cache=True, inline="always")
-def _coefficients(xi):
-    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L, as 4-tuples c and d.
-
-    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) (the Hermite functions
-    of _derivatives_into).
-    """
-    c0, c1, c3 = 6.0 * xi * xi - 6.0 * xi, 1.0 - 4.0 * xi + 3.0 * xi * xi, 3.0 * xi * xi - 2.0 * xi
-    d0, d1, d3 = 12.0 * xi - 6.0, 6.0 * xi - 4.0, 6.0 * xi - 2.0
-    return (c0, c1, -c0, c3), (d0, d1, -d0, d3)
 
 
 @njit(cache=True, inline="always")
@@ -295,23 +281,85 @@ def _add_outer(G, W, K, nb):
             k[j] += W[j] * gi[j] * gj[j]
 
 
-def element_force(e, L: float, EA: float, EI: float, integration: Integration, with_tangent: bool = True):
-    """Elastic force (8,) and tangent (8, 8) (None without) of one element: elastic_forces for one."""
+@njit(cache=True, error_model="numpy")
+def inertia_forces(nb, w):
+    """Add the inertia forces M_e a_e of elements 0 .. nb - 1 (a_e: rows A of w) to their rows F.
+
+    M_e = rhoA L (D m D) (x) I2 with D = diag(1, L, 1, L) and m = int S_i S_j dxi (mass_matrix).
+    """
+    C = CHUNK
+    for n in range(4):
+        for c in range(2):
+            for j in range(nb):
+                L = w[_L + j]
+                v = 0.0
+                for m in range(4):
+                    v += _MASS_XI[n, m] * (L if m % 2 else 1.0) * w[_A + (2 * m + c) * C + j]
+                w[_F + (2 * n + c) * C + j] += w[_RA + j] * L * (L if n % 2 else 1.0) * v
+
+
+@njit(cache=True, error_model="numpy")
+def element_energies(nb, w, ax_xi, ax_w, bd_xi, bd_w):
+    """Sums over elements 0 .. nb - 1 of w of the kinetic energy 1/2 v^T M_e v (velocities in
+    rows A) and the strain energy 1/2 int (EA eps^2 + EI kappa^2) ds (coordinates in rows E)."""
+    C = CHUNK
+    strain = 0.0
+    for p in range(ax_xi.shape[0]):
+        c, _ = _coefficients(ax_xi[p])
+        for j in range(nb):
+            il = 1.0 / w[_L + j]
+            a0 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 0)
+            a1 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 1)
+            eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
+            strain += 0.5 * ax_w[p] * w[_L + j] * w[_EA + j] * eps * eps
+    for p in range(bd_xi.shape[0]):
+        c, d = _coefficients(bd_xi[p])
+        for j in range(nb):
+            il = 1.0 / w[_L + j]
+            a0 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 0)
+            a1 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 1)
+            b0 = _slope(w, j, d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il, 0)
+            b1 = _slope(w, j, d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il, 1)
+            kappa = (a0 * b1 - a1 * b0) / (a0 * a0 + a1 * a1)
+            strain += 0.5 * bd_w[p] * w[_L + j] * w[_EI + j] * kappa * kappa
+    kinetic = 0.0
+    for n in range(4):
+        for m in range(4):
+            for j in range(nb):
+                L = w[_L + j]
+                scale = 0.5 * w[_RA + j] * L * _MASS_XI[n, m] * (L if n % 2 else 1.0) * (L if m % 2 else 1.0)
+                vv = (
+                    w[_A + 2 * n * C + j] * w[_A + 2 * m * C + j]
+                    + w[_A + (2 * n + 1) * C + j] * w[_A + (2 * m + 1) * C + j]
+                )
+                kinetic += scale * vv
+    return kinetic, strain
+
+
+def _one_element(e, L: float, EA: float, EI: float, rate=None, rho_A: float = 0.0):
+    """The batch arrays holding one element (and rates, e.g. velocities), and their row view."""
     w, K = batch_arrays()
     rows = w.reshape(BATCH_ROWS, CHUNK)
     rows[ROW_E : ROW_E + 8, 0] = e
-    rows[ROW_L, 0], rows[ROW_EA, 0], rows[ROW_EI, 0] = L, EA, EI
+    if rate is not None:
+        rows[ROW_A : ROW_A + 8, 0] = rate
+    rows[ROW_L, 0], rows[ROW_EA, 0], rows[ROW_EI, 0], rows[ROW_RA, 0] = L, EA, EI, rho_A
+    return w, K, rows
+
+
+def element_energy(e, L: float, EA: float, EI: float, integration: Integration) -> float:
+    """Strain energy of one element: element_energies for one."""
+    w, _, _ = _one_element(e, L, EA, EI)
+    ig = integration
+    return element_energies(1, w, ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights)[1]
+
+
+def element_force(e, L: float, EA: float, EI: float, integration: Integration, with_tangent: bool = True):
+    """Elastic force (8,) and tangent (8, 8) (None without) of one element: elastic_forces for one."""
+    w, K, rows = _one_element(e, L, EA, EI)
     ig = integration
     elastic_forces(1, w, K, ig.axial.points, ig.axial.weights, ig.bending.points, ig.bending.weights, with_tangent)
     return rows[ROW_F : ROW_F + 8, 0].copy(), (K[:, 0][UPPER] if with_tangent else None)
-
-
-_MASS_XI = np.zeros((4, 4))  # int S_i S_j dxi with S2, S4 taken per unit length: M = rhoA L D m D, D = diag(1, L, 1, L)
-_rule = gauss(4)
-for _xi, _w in zip(_rule.points, _rule.weights):
-    _S = np.empty(4)
-    shape_functions(_xi, 1.0, _S)
-    _MASS_XI += _w * np.outer(_S, _S)
 
 
 def mass_matrix(L: float, rho_A: float) -> np.ndarray:

@@ -150,7 +150,7 @@ class _Stepper:
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
-        return energies(self.system.kernel_args, q, v, self.Ma)
+        return energies(self.system.kernel_args, q, v)
 
     def initial_state(self):
         """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
@@ -185,7 +185,7 @@ class _Stepper:
             state = _predict(q, v, a, aa, lam, h, params, coefficients)
             verdict, it, r, worst, factorizations = self._newton_python(state, q, coefficients, settings)
             scale = coefficients[3]
-            energy = energies(self.system.kernel_args, state[0], state[1], self.Ma)
+            energy = energies(self.system.kernel_args, state[0], state[1])
         self.n_factorizations += factorizations
         if verdict == CONVERGED:
             q1, v1, a1, aa1, lam_hat = state
@@ -343,7 +343,8 @@ def _step_coefficients(args, a, h, params, Ma):
     beta_p = (1.0 - am) / ((1.0 - af) * beta * h * h)
     F_ext = args[0]
     Ma[:] = 0.0
-    csr_matvec_add(args[2], args[3], args[4], a, Ma, Ma.shape[0])
+    indptr, indices, values = args[6]
+    csr_matvec_add(indptr, indices, values, a, Ma, Ma.shape[0])
     F_ref = max(np.sqrt(_dot(F_ext, F_ext)), np.sqrt(_dot(Ma, Ma)), 1e-300)
     return np.array([beta_p, gamma / (beta * h), 1.0 / (beta * h * h), beta_p * m_typical + k_typical, F_ref, x_scale])
 
@@ -380,7 +381,7 @@ def _step_banded(
         U, B, kl, ku, piv, last, order, work, dx,
     )  # fmt: skip
     return (
-        verdict, it, r, worst, factorizations, (q1, v1, a1, aa1, lam_hat), coefficients[3], energies(args, q1, v1, Ma)
+        verdict, it, r, worst, factorizations, (q1, v1, a1, aa1, lam_hat), coefficients[3], energies(args, q1, v1)
     )  # fmt: skip
 
 
