@@ -155,10 +155,9 @@ def ancf_system(method: str, n: int):
 def linear_solver_name(system) -> str:
     """Which factorization ancf chooses for this system (an internal detail, for the printout)."""
     try:
-        from ancf.joints import constraint_dofs
         from ancf.solvers.linear import choose_solver
 
-        s = choose_solver(system.pattern, system.n, constraint_dofs(system.cmap))
+        s = choose_solver(system)
         if hasattr(s, "bandwidth"):  # the compiled Newton loop factors it by LDL^T or LU (--profile says which)
             return f"banded, band {s.bandwidth}"
         return s.name

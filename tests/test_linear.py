@@ -30,7 +30,7 @@ def banded_system(N, w, rng, indefinite=False):
     return pattern, shuffled[r, c], shuffled, order
 
 
-@pytest.mark.parametrize("w", [7, 10, 4])  # the two compiled-constant widths and a generic one
+@pytest.mark.parametrize("w", [7, 8, 4])  # the two compiled-constant widths and a generic one
 @pytest.mark.parametrize("indefinite", [False, True])
 def test_banded_solve_matches_dense(w, indefinite):
     rng = np.random.default_rng(w)
@@ -57,3 +57,20 @@ def test_singular_band_matrix_is_reported():
     data = np.where((r == 5) | (c == 5), 0.0, data)
     with pytest.raises(SingularMatrixError):
         BandedLU(pattern, order).factor(data)
+
+
+@pytest.mark.parametrize(("method", "half_band"), [("transformation", 7), ("constraint", 8)])
+def test_chain_order_of_the_stepped_beam(method, half_band):
+    """The band of a two-member chain: 7 (4 coordinates a node), 8 with the slope constraint at the
+    joint; every multiplier comes after the coordinates it couples, so LDL^T needs no pivoting."""
+    from ancf.joints import constraint_dofs
+    from ancf.solvers.linear import choose_solver
+    from ancf.studies.benchmarks import stepped_beam
+    from ancf.system import System
+
+    system = System(stepped_beam(method, 0.004, 6))
+    solver = choose_solver(system)
+    assert isinstance(solver, BandedLU) and solver.ku == half_band
+    position = solver.inverse  # new place of each unknown
+    for i, dofs in enumerate(constraint_dofs(system.cmap)):
+        assert position[system.n + i] > position[dofs].max()

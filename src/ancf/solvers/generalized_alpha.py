@@ -130,7 +130,7 @@ class _Stepper:
         self.F_ext = system.external_force
         self.R = np.empty(N)
         self.data = np.empty(system.pattern.nnz)
-        self.solver = choose_solver(system.pattern, n, constraint_dofs(system.cmap), linear_solver)
+        self.solver = choose_solver(system, linear_solver)
         if isinstance(self.solver, BandedLU):  # Newton's matrix assembled straight into the band
             self.band_args = system.kernel_args_for(self.solver.upper_pos, self.solver.U.size)
         self.n_factorizations = 0
@@ -147,6 +147,7 @@ class _Stepper:
         self.x_scale = 1.0 + extent
         self.Ma = np.empty(n)
         self.dx = np.empty(N)
+        self.saved = np.empty(N)
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
@@ -206,7 +207,9 @@ class _Stepper:
             s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh and not final else None)
             r, c = _residual_norms(R, n, coefficients)
             if it == 0 and r > RESTART_RESIDUAL:
-                r, c = _start_at_rest(s.kernel_args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, self.dx, r, c)
+                r, c = _start_at_rest(
+                    s.kernel_args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, self.dx, self.saved, r, c
+                )
             verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
             if verdict != ITERATE:
                 return verdict, it, r, int(np.argmax(np.abs(R))), factorizations
@@ -290,28 +293,31 @@ def _likely_final(it, dq_norm, xtol, coefficients):
 
 
 @njit(cache=True)
-def _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c):
+def _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, saved, r, c):
     """Newton's start q1 = q (no motion) instead of the predictor, if its residual is smaller.
 
     Fine meshes start with spiky consistent accelerations near supports; the first steps'
     velocities and accelerations inherit them, and the predictor can then be so far off that
-    Newton diverges.
-    Returns the residual norms at the start kept (R and data hold its residual and matrix).
+    Newton diverges. The trial costs one residual evaluation, and one with the matrix only if the
+    start at rest is kept. Returns the residual norms at the start kept (R and data hold its
+    residual and matrix); saved is work (N,).
     """
     n = q1.shape[0]
     for i in range(n):
         dx[i] = q1[i] - q[i]
     for i in range(n, dx.shape[0]):
         dx[i] = 0.0
+    saved[:] = R
     _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
-    evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, True)
+    evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, False)
     r_rest, c_rest = _residual_norms(R, n, coefficients)
     if r_rest < r:
+        evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, True)
         return r_rest, c_rest
     for i in range(dx.shape[0]):
         dx[i] = -dx[i]
     _apply_increment(dx, q1, v1, a1, aa1, lam_hat, coefficients, n)
-    evaluate(args, q1, a1, lam_hat, coefficients[3], coefficients[0], R, data, True)
+    R[:] = saved
     return r, c
 
 
@@ -407,7 +413,7 @@ def _newton_banded(
         evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh and not final)
         r, c = _residual_norms(R, n, coefficients)
         if it == 0 and r > RESTART_RESIDUAL:
-            r, c = _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, r, c)
+            r, c = _start_at_rest(args, q1, v1, a1, aa1, lam_hat, q, coefficients, R, data, dx, work[:N], r, c)
         verdict = _verdict(it, r, r_prev, r_min, c, dq_norm, rtol, xtol, coefficients[5], max_iterations)
         if verdict != ITERATE:
             return verdict, it, r, int(np.argmax(np.abs(R))), factorizations

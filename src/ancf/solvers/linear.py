@@ -151,7 +151,7 @@ def _ldlt_solve(U, w, b):
 
 
 # Half-bandwidths compiled as constants, which lets LLVM unroll the inner loops (3x faster):
-# 7 for a chain of nodes with 4 coordinates each, 10 with a multiplier between two nodes.
+# 7 for a chain of nodes with 4 coordinates each, 8 with a method-C joint (chain_order).
 @njit(cache=True)
 def band_ldlt(U):
     """A = U^T D U without pivoting, in place, of a symmetric band matrix in upper-band storage.
@@ -165,8 +165,8 @@ def band_ldlt(U):
     w = U.shape[1] - 1
     if w == 7:
         return _ldlt(U, 7)
-    if w == 10:
-        return _ldlt(U, 10)
+    if w == 8:
+        return _ldlt(U, 8)
     return _ldlt(U, w)
 
 
@@ -176,8 +176,8 @@ def band_ldlt_solve(U, b):
     w = U.shape[1] - 1
     if w == 7:
         _ldlt_solve(U, 7, b)
-    elif w == 10:
-        _ldlt_solve(U, 10, b)
+    elif w == 8:
+        _ldlt_solve(U, 8, b)
     else:
         _ldlt_solve(U, w, b)
 
@@ -276,19 +276,39 @@ class BandedLU:
         return w[: rhs.shape[0]][self.inverse]
 
 
-def chain_order(n: int, constraint_dofs: np.ndarray) -> np.ndarray:
-    """Coordinates in their order, each multiplier right after the last coordinate it couples."""
-    key = np.concatenate([np.arange(n, dtype=float), constraint_dofs.max(axis=1, initial=-1) + 0.5])
-    return np.argsort(key, kind="stable")
+def chain_order(element_dofs: np.ndarray, constraint_dofs: np.ndarray, n: int) -> np.ndarray:
+    """A narrow-band order of the unknowns x = [q (n), lam]: each coordinate by the first and then
+    the last element that uses it, each multiplier right after the last coordinate it couples.
+
+    For a chain of elements this is the natural order, except where members meet: at a method-C
+    joint the slopes of the ending member come before the shared position, which keeps the band
+    two narrower. The multipliers stay behind their coordinates so that LDL^T needs no pivoting.
+    """
+    first = np.full(n, np.inf)
+    last = np.full(n, np.inf)
+    elements = np.broadcast_to(np.arange(element_dofs.shape[0])[:, None], element_dofs.shape)
+    used = element_dofs >= 0
+    np.minimum.at(first, element_dofs[used], elements[used])
+    last[np.isfinite(first)] = -np.inf
+    np.maximum.at(last, element_dofs[used], elements[used])
+    coordinates = np.lexsort((np.arange(n), last, first))  # by first, then last element, then number
+    rank = np.empty(n)
+    rank[coordinates] = np.arange(n)
+    after = rank[constraint_dofs].max(axis=1, initial=-1) + 0.5 if constraint_dofs.size else np.zeros(0)
+    return np.argsort(np.concatenate([rank, after]), kind="stable")
 
 
-def choose_solver(pattern, n: int, constraint_dofs: np.ndarray, kind: str = "auto"):
-    """Banded LDL^T/LU if the chain ordering gives a band of at most MAX_BANDWIDTH, else sparse LU."""
+def choose_solver(system, kind: str = "auto"):
+    """For the pattern of `system` (a System): banded LDL^T/LU if chain_order gives a band of at
+    most MAX_BANDWIDTH, else sparse LU."""
+    from ancf.joints import constraint_dofs
+
     if kind not in ("auto", "banded", "sparse"):
         raise ValueError(f"linear solver must be 'auto', 'banded' or 'sparse', got {kind!r}")
     if kind == "sparse":
-        return SparseLU(pattern)
-    banded = BandedLU(pattern, chain_order(n, constraint_dofs))
+        return SparseLU(system.pattern)
+    order = chain_order(system.assembler.element_dofs, constraint_dofs(system.cmap), system.n)
+    banded = BandedLU(system.pattern, order)
     if kind == "banded" or banded.kl + banded.ku <= MAX_BANDWIDTH:
         return banded
-    return SparseLU(pattern)
+    return SparseLU(system.pattern)

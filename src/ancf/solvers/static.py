@@ -5,7 +5,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ancf.errors import SolverError
-from ancf.joints import constraint_dofs
 from ancf.solvers.linear import SingularMatrixError, choose_solver
 from ancf.system import System
 
@@ -52,7 +51,7 @@ def solve_static(
     K0 = np.zeros(system.pattern.nnz)
     system.elastic(system.q0, np.zeros(N), K0)
     scale = float(np.abs(system.csr(K0).diagonal()[:n]).max())  # constraint rows like stiffness rows
-    lu = choose_solver(system.pattern, n, constraint_dofs(system.cmap))
+    lu = choose_solver(system)
     x = np.concatenate([system.q0, np.zeros(system.m)])
     R = np.empty(N)
     data = np.empty(system.pattern.nnz)
