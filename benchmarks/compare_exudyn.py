@@ -120,9 +120,11 @@ def differences() -> list[str]:
         "initial accelerations: ancf consistent (solves [[M, C_q^T], [C_q, 0]] [a0, lam0] = [F, 0]); "
         "Exudyn a0 = 0 (computeInitialAccelerations=False, resetAccelerations=True), because its consistent "
         "start diverges in the first step from 512 elements per member at h = 0.01 s",
-        "Newton: ancf stops when max|dq| <= 1e-10 (1 + 1.8 m), |C| <= 1e-10 and ||R||/max(|F_ext|, |M a|) <= 1e-8 "
-        "(or at its round-off floor); Exudyn residualMode=1 with weightTolerancePerCoordinate: "
-        "rms(dq_ODE2) <= 1e-10 or ||dq_ODE2|| <= 1e-10 ||dq_1||. Both test the increment at 1e-10 per coordinate; "
+        "Newton: ancf stops when its estimate of the error left after an increment, theta/(1 - theta) max|dq| "
+        "with theta = max|dq_k|/max|dq_k-1|, is <= 1e-10 (1 + 1.8 m) (Hairer-Wanner; else at an evaluation with "
+        "max|dq| <= that, |C| <= 1e-10 and ||R||/max(|F_ext|, |M a|) <= 1e-8 or at its round-off floor); Exudyn "
+        "residualMode=1 with weightTolerancePerCoordinate: rms(dq_ODE2) <= 1e-10 or ||dq_ODE2|| <= 1e-10 ||dq_1|| "
+        "(the increment itself). Both test Newton increments at 1e-10 per coordinate; "
         "a tighter Exudyn test stalls at its round-off floor at 2048 elements per member (the unweighted 2-norm "
         "at 1e-10 fails at t = 0.39 s), and Exudyn's default residualMode=0 tests the unscaled residual, whose "
         "round-off floor grows with the mesh",
@@ -792,12 +794,15 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=SCALING_T_END, help="time span of --scaling runs")
     ap.add_argument("--profile", action="store_true", help="where ancf's time goes (cProfile), one run per size")
     ap.add_argument("--json", type=Path, help="also write the results to this JSON file")
+    ap.add_argument("--ancf-xtol", type=float, help=f"ancf's Newton xtol (default {ANCF_NEWTON['xtol']})")
     ap.add_argument("--child", nargs=4, help=argparse.SUPPRESS)
     a = ap.parse_args(argv)
     if a.child:
         code, method, n, t_end = a.child
         child(code, method, int(n), float(t_end))
         return 0
+    if a.ancf_xtol:
+        ANCF_NEWTON["xtol"] = a.ancf_xtol
     import_exudyn()  # choose Exudyn's fast module before anything imports it
     if not import_exudyn().config.Version().startswith(EXUDYN_VERSION):
         print(f"warning: Exudyn {import_exudyn().config.Version()} is not the {EXUDYN_VERSION} this was set up for")
