@@ -69,6 +69,20 @@ def test_constraint_residual_stays_below_the_newton_tolerance():
     assert np.all(np.array(tr.steps.iterations) >= 1)
 
 
+def test_reusing_the_factorization_near_convergence_changes_nothing_but_the_work():
+    """Newton.reuse_below keeps the last factorization for an increment after a small one: the
+    same solution to the Newton tolerance, with fewer factorizations than iterations."""
+    system = ancf.System(stepped_beam("constraint", 0.004, 8))
+    runs = [
+        ancf.solve_dynamic(system, 1.0, 1e-2, newton=ancf.Newton(reuse_below=r), output_times=[1.0])
+        for r in (0.0, 1e-6)
+    ]
+    fresh, reused = runs
+    assert fresh.n_factorizations == sum(fresh.steps.iterations)
+    assert reused.n_factorizations < 0.95 * sum(reused.steps.iterations)
+    assert np.abs(reused.q[-1] - fresh.q[-1]).max() < 1e-9
+
+
 def test_output_instants_are_hit_exactly():
     system = soft_l_structure()
     tr = ancf.solve_dynamic(system, 0.1, 0.03, output_times=[0.01, 0.05, 0.1])

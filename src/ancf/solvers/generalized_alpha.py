@@ -78,16 +78,20 @@ class Newton:
     evaluation where the last increment is below that bound, the constraint residual |C| (slopes,
     dimensionless) below xtol, and the residual norm, relative to the larger of |F_ext| and |M a|,
     below rtol or at its round-off floor (no longer decreasing).
-    modified: reuse one factorization for all iterations of a step.
+    modified: reuse one factorization for all iterations of a step. reuse_below: reuse the
+    factorization for the next increment once an increment is below reuse_below times 1 + the
+    structure's size (metres, or dimensionless slopes): the matrix has then changed too little to
+    slow Newton down (0: never).
     """
 
     rtol: float = 1e-8
     xtol: float = 1e-10
     max_iterations: int = 25
     modified: bool = False
+    reuse_below: float = 1e-6
 
     def __post_init__(self):
-        if not (self.rtol > 0 and self.xtol > 0 and self.max_iterations >= 1):
+        if not (self.rtol > 0 and self.xtol > 0 and self.max_iterations >= 1 and self.reuse_below >= 0):
             raise ValueError(f"Newton tolerances must be positive and max_iterations >= 1, got {self}")
 
 
@@ -174,7 +178,7 @@ class _Stepper:
         """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
         g, nw = self.method, self.newton
         params = np.array([g.alpha_m, g.alpha_f, g.beta, g.gamma, self.m_typical, self.k_typical, self.x_scale])
-        settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified)
+        settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified, nw.reuse_below)
         if isinstance(self.solver, BandedLU):
             b = self.solver
             verdict, it, r, worst, factorizations, state, scale, energy = _step_banded(
@@ -196,13 +200,13 @@ class _Stepper:
     def _newton_python(self, state, q, coefficients, settings):
         """Newton's loop with a sparse LU: the same verdicts as the compiled _newton_banded."""
         q1, v1, a1, aa1, lam_hat = state
-        rtol, xtol, max_iterations, modified = settings
+        rtol, xtol, max_iterations, modified, reuse_below = settings
         s, R, data, n = self.system, self.R, self.data, self.n
         beta_p, scale = coefficients[0], coefficients[3]
         dq_norm = r_min = r_prev = np.inf
         factorizations = 0
         for it in range(max_iterations + 1):
-            fresh = not modified or it == 0
+            fresh = _fresh_matrix(it, dq_norm, modified, reuse_below, coefficients)
             final = _likely_final(it, dq_norm, xtol, coefficients)
             s.evaluate(q1, a1, lam_hat, scale, beta_p, R, data if fresh and not final else None)
             r, c = _residual_norms(R, n, coefficients)
@@ -281,6 +285,14 @@ def _error_estimate_small(it, dq_norm, dq_prev, xtol, coefficients):
         return False
     theta = dq_norm / dq_prev
     return theta / (1.0 - theta) * dq_norm <= xtol * coefficients[5]
+
+
+@njit(cache=True)
+def _fresh_matrix(it, dq_norm, modified, reuse_below, coefficients):
+    """Whether iteration it needs Newton's matrix anew (else the last factorization serves)."""
+    if it == 0:
+        return True
+    return not modified and dq_norm > reuse_below * coefficients[5]
 
 
 RESTART_RESIDUAL = 1e4
@@ -372,8 +384,8 @@ def _predict(q, v, a, aa, lam, h, params, coefficients):
 
 @njit(cache=True)
 def _step_banded(
-    args, q, v, a, aa, lam, h, params, rtol, xtol, max_iterations, modified, R, U, B, kl, ku, piv, last, order,
-    work, dx, Ma,
+    args, q, v, a, aa, lam, h, params, rtol, xtol, max_iterations, modified, reuse_below, R, U, B, kl, ku, piv,
+    last, order, work, dx, Ma,
 ):  # fmt: skip
     """One step with the banded solver, compiled whole (predictor, Newton, energies): one call a step.
 
@@ -383,7 +395,7 @@ def _step_banded(
     coefficients = _step_coefficients(args, a, h, params, Ma)
     q1, v1, a1, aa1, lam_hat = _predict(q, v, a, aa, lam, h, params, coefficients)
     verdict, it, r, worst, factorizations = _newton_banded(
-        args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R,
+        args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, reuse_below, R,
         U, B, kl, ku, piv, last, order, work, dx,
     )  # fmt: skip
     return (
@@ -393,7 +405,7 @@ def _step_banded(
 
 @njit(cache=True)
 def _newton_banded(
-    args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, R,
+    args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, reuse_below, R,
     U, B, kl, ku, piv, last, order, work, dx,
 ):  # fmt: skip
     """Newton's loop of one step, compiled, with the banded solver; returns verdict, iterations, r, worst, LUs.
@@ -408,7 +420,7 @@ def _newton_banded(
     dq_norm = r_min = r_prev = np.inf
     factorizations = 0
     for it in range(max_iterations + 1):
-        fresh = not modified or it == 0
+        fresh = _fresh_matrix(it, dq_norm, modified, reuse_below, coefficients)
         final = _likely_final(it, dq_norm, xtol, coefficients)
         evaluate(args, q1, a1, lam_hat, scale, beta_p, R, data, fresh and not final)
         r, c = _residual_norms(R, n, coefficients)
