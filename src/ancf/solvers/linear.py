@@ -116,12 +116,15 @@ def band_solve(B, kl, ku, piv, last, b):
 def _ldlt(U, w):
     """U^T D U of the symmetric band matrix in U (see band_ldlt) for the half-bandwidth w."""
     N = U.shape[0] - w
-    big = 0.0
+    row_max = np.zeros(N)  # largest |entry| of each row of the matrix, both triangles
     for k in range(N):
-        big = max(big, abs(U[k, 0]))
+        for j in range(min(w + 1, N - k)):
+            v = abs(U[k, j])
+            row_max[k] = max(row_max[k], v)
+            row_max[k + j] = max(row_max[k + j], v)
     for k in range(N):
         d = U[k, 0]
-        if not abs(d) > 1e-13 * big:
+        if not abs(d) > 1e-13 * row_max[k]:
             return False
         inv = 1.0 / d
         for j in range(1, w + 1):
@@ -160,7 +163,9 @@ def band_ldlt(U):
     after the N of the matrix. D ends on the diagonal. Also for the saddle-point matrices of
     constraints, since each multiplier comes after the coordinates it couples (its pivot is then
     the Schur complement) and its row is scaled like those coordinates. Returns False, with U
-    spoilt, when a pivot is tiny: then LU is needed.
+    spoilt, when a pivot is tiny against the largest entry of its row (13 digits lost, or a zero
+    pivot): then LU is needed. The test is per row, so that rows of very different scale
+    (positions and slopes on a fine mesh) do not count as tiny.
     """
     w = U.shape[1] - 1
     if w == 7:
