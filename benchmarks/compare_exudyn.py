@@ -205,9 +205,9 @@ def run_ancf(
         "solve_cpu_time_s": cpu,
         "solve_peak_growth_mib": growth,
         "n_steps": traj.n_steps,
-        # every Newton iteration, those of halved (failed) step attempts too: full Newton factorizes
-        # once per iteration, and Trajectory.n_iterations counts the accepted steps' iterations only
-        "newton_iterations": traj.n_factorizations,
+        # every Newton iteration, those of halved (failed) step attempts too (Trajectory.n_iterations
+        # counts the accepted steps' iterations only)
+        "newton_iterations": traj.n_iterations_all,
         "newton_iterations_accepted": traj.n_iterations,
         "n_step_reductions": traj.n_step_reductions,
         "reductions": [(float(t), float(h), why) for t, h, why in traj.reductions],

@@ -78,7 +78,7 @@ def test_reusing_the_factorization_near_convergence_changes_nothing_but_the_work
         for r in (0.0, 1e-6)
     ]
     fresh, reused = runs
-    assert fresh.n_factorizations == sum(fresh.steps.iterations)
+    assert fresh.n_factorizations == fresh.n_iterations == fresh.n_iterations_all  # no halvings here
     assert reused.n_factorizations < 0.95 * sum(reused.steps.iterations)
     assert np.abs(reused.q[-1] - fresh.q[-1]).max() < 1e-9
 

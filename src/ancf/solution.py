@@ -35,6 +35,7 @@ class Trajectory:
     steps: StepRecord
     reductions: list[tuple[float, float, str]]  # every halving: (time, step that failed, why)
     n_factorizations: int
+    n_iterations_all: int  # Newton iterations of every attempt, failed (halved) steps included
     completed: bool = True
     message: str = ""
 
@@ -53,6 +54,7 @@ class Trajectory:
 
     @property
     def n_iterations(self) -> int:
+        """Newton iterations of the accepted steps (n_iterations_all counts failed attempts too)."""
         return int(np.sum(self.steps.iterations))
 
     def index(self, t: float) -> int:

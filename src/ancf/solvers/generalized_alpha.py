@@ -138,6 +138,7 @@ class _Stepper:
         if isinstance(self.solver, BandedLU):  # Newton's matrix assembled straight into the band
             self.band_args = system.kernel_args_for(self.solver.upper_pos, self.solver.U.size)
         self.n_factorizations = 0
+        self.n_iterations_all = 0
         K0 = np.zeros(system.pattern.nnz)
         system.elastic(system.q0, np.zeros(N), K0)
         csr = system.csr
@@ -192,6 +193,7 @@ class _Stepper:
             scale = coefficients[3]
             energy = energies(self.system.kernel_args, state[0], state[1])
         self.n_factorizations += factorizations
+        self.n_iterations_all += it
         if verdict == CONVERGED:
             q1, v1, a1, aa1, lam_hat = state
             return q1, v1, a1, aa1, lam_hat * scale, it, r, energy
@@ -512,7 +514,7 @@ def solve_dynamic(
         t, q, v, a, lam, T, U, V, C = cols
         return Trajectory(
             system, t, q, v, a, lam.reshape(len(records), system.m), T, U, V, C,
-            steps, reductions, stepper.n_factorizations, completed, message,
+            steps, reductions, stepper.n_factorizations, stepper.n_iterations_all, completed, message,
         )  # fmt: skip
 
     state = stepper.initial_state()
