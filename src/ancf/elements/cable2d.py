@@ -162,6 +162,15 @@ def _slope(w, j, s0, s1, s2, s3, c):
     )
 
 
+@njit(cache=True, inline="always")
+def _r_derivatives_at(w, j, c, d, il):
+    """r' = (a0, a1) and r'' = (b0, b1) of element j of w at a point with coefficients c, d; il = 1/L."""
+    s0, s2 = c[0] * il, c[2] * il
+    t0, t1, t2, t3 = d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il
+    a = (_slope(w, j, s0, c[1], s2, c[3], 0), _slope(w, j, s0, c[1], s2, c[3], 1))
+    return a[0], a[1], _slope(w, j, t0, t1, t2, t3, 0), _slope(w, j, t0, t1, t2, t3, 1)
+
+
 @njit(cache=True, error_model="numpy")
 def elastic_forces(nb, w, K, ax_xi, ax_w, bd_xi, bd_w, with_tangent):
     """Elastic forces dU/de of elements 0 .. nb - 1 (nb <= CHUNK) of the batch array w into its
@@ -305,21 +314,15 @@ def element_energies(nb, w, ax_xi, ax_w, bd_xi, bd_w):
     C = CHUNK
     strain = 0.0
     for p in range(ax_xi.shape[0]):
-        c, _ = _coefficients(ax_xi[p])
+        c, d = _coefficients(ax_xi[p])
         for j in range(nb):
-            il = 1.0 / w[_L + j]
-            a0 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 0)
-            a1 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 1)
+            a0, a1, _, _ = _r_derivatives_at(w, j, c, d, 1.0 / w[_L + j])
             eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
             strain += 0.5 * ax_w[p] * w[_L + j] * w[_EA + j] * eps * eps
     for p in range(bd_xi.shape[0]):
         c, d = _coefficients(bd_xi[p])
         for j in range(nb):
-            il = 1.0 / w[_L + j]
-            a0 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 0)
-            a1 = _slope(w, j, c[0] * il, c[1], c[2] * il, c[3], 1)
-            b0 = _slope(w, j, d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il, 0)
-            b1 = _slope(w, j, d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il, 1)
+            a0, a1, b0, b1 = _r_derivatives_at(w, j, c, d, 1.0 / w[_L + j])
             kappa = (a0 * b1 - a1 * b0) / (a0 * a0 + a1 * a1)
             strain += 0.5 * bd_w[p] * w[_L + j] * w[_EI + j] * kappa * kappa
     kinetic = 0.0
