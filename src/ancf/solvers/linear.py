@@ -116,15 +116,16 @@ def band_solve(B, kl, ku, piv, last, b):
 def _ldlt(U, w):
     """U^T D U of the symmetric band matrix in U (see band_ldlt) for the half-bandwidth w."""
     N = U.shape[0] - w
-    row_max = np.zeros(N)  # largest |entry| of each row of the matrix, both triangles
+    diagonal = np.empty(N)
     for k in range(N):
-        for j in range(min(w + 1, N - k)):
-            v = abs(U[k, j])
-            row_max[k] = max(row_max[k], v)
-            row_max[k + j] = max(row_max[k + j], v)
+        diagonal[k] = abs(U[k, 0])
     for k in range(N):
         d = U[k, 0]
-        if not abs(d) > 1e-13 * row_max[k]:
+        scale = diagonal[k]
+        if scale == 0.0:  # a multiplier: the scale of its column, l d of the rows above
+            for i in range(1, min(w, k) + 1):
+                scale = max(scale, abs(U[k - i, i] * U[k - i, 0]))
+        if not abs(d) > 1e-13 * scale:
             return False
         inv = 1.0 / d
         for j in range(1, w + 1):
@@ -163,9 +164,10 @@ def band_ldlt(U):
     after the N of the matrix. D ends on the diagonal. Also for the saddle-point matrices of
     constraints, since each multiplier comes after the coordinates it couples (its pivot is then
     the Schur complement) and its row is scaled like those coordinates. Returns False, with U
-    spoilt, when a pivot is tiny against the largest entry of its row (13 digits lost, or a zero
-    pivot): then LU is needed. The test is per row, so that rows of very different scale
-    (positions and slopes on a fine mesh) do not count as tiny.
+    spoilt, when a pivot is tiny against its row's own diagonal (13 digits lost to elimination;
+    for a multiplier, whose diagonal is zero, against its column): then LU is needed. The test is
+    per row, so that rows of very different scale (positions and slopes on a fine mesh) do not
+    count as tiny.
     """
     w = U.shape[1] - 1
     if w == 7:
