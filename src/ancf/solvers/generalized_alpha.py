@@ -133,10 +133,11 @@ class _Stepper:
         self.n = n
         self.F_ext = system.external_force
         self.R = np.empty(N)
-        self.data = np.empty(system.pattern.nnz)
         self.solver = choose_solver(system, linear_solver)
         if isinstance(self.solver, BandedLU):  # Newton's matrix assembled straight into the band
             self.band_args = system.kernel_args_for(self.solver.upper_pos, self.solver.U.size)
+        else:  # Newton's matrix in the CSR pattern, for SuperLU
+            self.data = np.empty(system.pattern.nnz)
         self.n_factorizations = 0
         self.n_iterations_all = 0
         K0 = np.zeros(system.pattern.nnz)
@@ -151,6 +152,9 @@ class _Stepper:
         extent = np.ptp(system.mesh.node_xy, axis=0).max()
         self.x_scale = 1.0 + extent
         self.Ma = np.empty(n)
+        g, nw = method, newton
+        self.params = np.array([g.alpha_m, g.alpha_f, g.beta, g.gamma, self.m_typical, self.k_typical, self.x_scale])
+        self.settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified, nw.reuse_below)
         self.dx = np.empty(N)
         self.saved = np.empty(N)
 
@@ -177,9 +181,7 @@ class _Stepper:
 
     def step(self, q, v, a, aa, lam, h):
         """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
-        g, nw = self.method, self.newton
-        params = np.array([g.alpha_m, g.alpha_f, g.beta, g.gamma, self.m_typical, self.k_typical, self.x_scale])
-        settings = (nw.rtol, nw.xtol, nw.max_iterations, nw.modified, nw.reuse_below)
+        nw, params, settings = self.newton, self.params, self.settings
         if isinstance(self.solver, BandedLU):
             b = self.solver
             verdict, it, r, worst, factorizations, state, scale, energy = _step_banded(
