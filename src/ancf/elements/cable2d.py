@@ -134,8 +134,8 @@ for _xi, _w in zip(_rule.points, _rule.weights):
 
 
 def batch_arrays() -> tuple[np.ndarray, np.ndarray]:
-    """The flat work array of elastic_forces (.reshape(BATCH_ROWS, CHUNK) views it row by row)
-    and the array K of its tangents."""
+    """The flat work array of the batched kernels (.reshape(BATCH_ROWS, CHUNK) views it row by
+    row) and the array K of elastic_forces' tangents."""
     return np.zeros(BATCH_ROWS * CHUNK), np.zeros((PACKED, CHUNK))
 
 
@@ -167,8 +167,8 @@ def _r_derivatives_at(w, j, c, d, il):
     """r' = (a0, a1) and r'' = (b0, b1) of element j of w at a point with coefficients c, d; il = 1/L."""
     s0, s2 = c[0] * il, c[2] * il
     t0, t1, t2, t3 = d[0] * il * il, d[1] * il, d[2] * il * il, d[3] * il
-    a = (_slope(w, j, s0, c[1], s2, c[3], 0), _slope(w, j, s0, c[1], s2, c[3], 1))
-    return a[0], a[1], _slope(w, j, t0, t1, t2, t3, 0), _slope(w, j, t0, t1, t2, t3, 1)
+    a0, a1 = _slope(w, j, s0, c[1], s2, c[3], 0), _slope(w, j, s0, c[1], s2, c[3], 1)
+    return a0, a1, _slope(w, j, t0, t1, t2, t3, 0), _slope(w, j, t0, t1, t2, t3, 1)
 
 
 @njit(cache=True, error_model="numpy")
