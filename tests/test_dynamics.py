@@ -83,6 +83,21 @@ def test_reusing_the_factorization_near_convergence_changes_nothing_but_the_work
     assert np.abs(reused.q[-1] - fresh.q[-1]).max() < 1e-9
 
 
+def test_compiled_stretches_take_the_same_steps_as_the_python_loop():
+    """Fixed steps with the banded solver run in compiled stretches between output instants;
+    a progress callback sends every step through the Python loop: the same steps and states."""
+    system = ancf.System(stepped_beam("constraint", 0.004, 6))
+    outputs = [0.05, 0.3, 0.5]
+    fast = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs)
+    slow = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs, progress=lambda t: None)
+    assert fast.n_steps == slow.n_steps == 50
+    assert np.array_equal(fast.t, slow.t) and np.allclose(fast.t, outputs, rtol=0, atol=1e-15)
+    assert np.array_equal(fast.steps.t, slow.steps.t) and np.allclose(fast.steps.h, slow.steps.h, rtol=1e-12)
+    assert fast.steps.iterations == slow.steps.iterations
+    assert np.array_equal(fast.q, slow.q) and np.array_equal(fast.lam, slow.lam)
+    assert fast.n_iterations_all == slow.n_iterations_all
+
+
 def test_output_instants_are_hit_exactly():
     system = soft_l_structure()
     tr = ancf.solve_dynamic(system, 0.1, 0.03, output_times=[0.01, 0.05, 0.1])

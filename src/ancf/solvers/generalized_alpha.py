@@ -201,6 +201,20 @@ class _Stepper:
             return q1, v1, a1, aa1, lam_hat * scale, it, r, energy
         raise _Failure(_FAILURES[verdict].format(nw.max_iterations), r, worst)
 
+    def advance(self, state, t, times, energy, energy_growth):
+        """Fixed steps from t to each of times in one compiled call (banded solver), up to the
+        first that fails or raises the energy (left undone): steps done, state, energy, and the
+        iterations and residuals of the steps done."""
+        b = self.solver
+        iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
+        done, *state, energy, factorizations, attempted = _advance_banded(
+            self.band_args, *state, t, times, energy, energy_growth, self.params, *self.settings, self.R,
+            b.U, b.B, b.kl, b.ku, b.piv, b.last, b.order, b.work, self.dx, self.Ma, iterations, residuals,
+        )  # fmt: skip
+        self.n_factorizations += factorizations
+        self.n_iterations_all += attempted
+        return done, tuple(state), energy, iterations[:done], residuals[:done]
+
     def _newton_python(self, state, q, coefficients, settings):
         """Newton's loop with a sparse LU: the same verdicts as the compiled _newton_banded."""
         q1, v1, a1, aa1, lam_hat = state
@@ -408,6 +422,41 @@ def _step_banded(
 
 
 @njit(cache=True)
+def _raises_energy(T, U, V, energy, energy_growth):
+    """Whether a step to energies T, U, V from the total `energy` creates energy (beyond round-off)."""
+    return T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V))
+
+
+@njit(cache=True)
+def _advance_banded(
+    args, q, v, a, aa, lam, t, times, energy, energy_growth, params, rtol, xtol, max_iterations, modified,
+    reuse_below, R, U, B, kl, ku, piv, last, order, work, dx, Ma, iterations, residuals,
+):  # fmt: skip
+    """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.advance).
+
+    Returns the steps done, the state and energy after them, factorizations and Newton iterations
+    of all attempts; iterations and residuals of the steps done go into the arrays given.
+    """
+    factorizations = attempted = 0
+    for k in range(times.shape[0]):
+        verdict, it, r, worst, nf, state, scale, (T, Ue, V) = _step_banded(
+            args, q, v, a, aa, lam, times[k] - t, params, rtol, xtol, max_iterations, modified, reuse_below, R,
+            U, B, kl, ku, piv, last, order, work, dx, Ma,
+        )  # fmt: skip
+        factorizations += nf
+        attempted += it
+        if verdict != CONVERGED or _raises_energy(T, Ue, V, energy, energy_growth):
+            return k, q, v, a, aa, lam, energy, factorizations, attempted
+        q, v, a, aa, lam_hat = state
+        lam = lam_hat * scale
+        energy = T + Ue + V
+        t = times[k]
+        iterations[k] = it
+        residuals[k] = r
+    return times.shape[0], q, v, a, aa, lam, energy, factorizations, attempted
+
+
+@njit(cache=True)
 def _newton_banded(
     args, q1, v1, a1, aa1, lam_hat, q, coefficients, rtol, xtol, max_iterations, modified, reuse_below, R,
     U, B, kl, ku, piv, last, order, work, dx,
@@ -528,15 +577,36 @@ def solve_dynamic(
     targets = (
         np.unique(np.concatenate([outputs[outputs > 0], [t_end]])) if adaptive else _time_grid(t_end, step, outputs)
     )
+    wanted = np.array([record_every_step or bool(np.any(np.abs(outputs - tt) <= 1e-9 * step)) for tt in targets])
+    # fixed steps with the banded solver run in compiled stretches up to the next output instant;
+    # a step that fails there is done again below, where it is halved
+    compiled_stretches = not adaptive and progress is None and isinstance(stepper.solver, BandedLU)
     h_next = step
-    for t_next in targets:
+    i = 0
+    while i < targets.shape[0]:
+        if compiled_stretches:
+            rest = wanted[i:]
+            end = i + int(np.argmax(rest)) if rest.any() else targets.shape[0] - 1
+            done, state, energy, its, res = stepper.advance(state, t, targets[i : end + 1], energy, energy_growth)
+            if done:
+                times = targets[i : i + done]
+                steps.t.extend(times.tolist())
+                steps.h.extend(np.diff(times, prepend=t).tolist())
+                steps.iterations.extend(its.tolist())
+                steps.residual.extend(res.tolist())
+                t, i = float(times[-1]), i + done
+                if wanted[i - 1]:
+                    record(t, state)
+            if i > end:
+                continue
+        t_next = targets[i]
         h = h_next if adaptive else t_next - t
         depth = 0
         while t < t_next - 1e-12 * t_next:
             h = min(h, t_next - t)
             try:
                 *new, its, r, (T, U, V) = stepper.step(*state, h)
-                if T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V)):
+                if _raises_energy(T, U, V, energy, energy_growth):
                     raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
                 if adaptive:
                     g = integrator
@@ -562,15 +632,17 @@ def solve_dynamic(
                 err.trajectory = trajectory(False, message)
                 raise err from None
             state, energy = tuple(new), T + U + V
+            t_taken = t
             t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
-            if adaptive:
-                h = h_next
             steps.t.append(t)
-            steps.h.append(h)
+            steps.h.append(t - t_taken)
             steps.iterations.append(its)
             steps.residual.append(r)
+            if adaptive:
+                h = h_next
             if progress is not None:
                 progress(t)
-        if record_every_step or np.any(np.abs(outputs - t_next) <= 1e-9 * step):
+        if wanted[i]:
             record(t_next, state)
+        i += 1
     return trajectory()
