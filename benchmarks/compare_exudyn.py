@@ -710,8 +710,8 @@ def profile(sizes, methods) -> dict:
     warm_up()
     out = {}
     print("Where ancf's solve_dynamic spends its time. cProfile, one run each, % of the profiled total:")
-    print("  Newton: every step (_Stepper.step: one compiled call with predictor, Newton and the energies that the")
-    print("  energy check needs); energy: energies of the recorded instants;")
+    print("  Newton: every step (_Stepper.advance: compiled stretches of steps between output instants, or")
+    print("  _Stepper.step: one step, each with predictor, Newton and energy check); energy: energies of the outputs;")
     print(
         "  start: consistent initial accelerations (sparse LU) and work arrays; driver: the time-step loop in Python."
     )
@@ -745,7 +745,7 @@ def profile(sizes, methods) -> dict:
 
             total = cum("generalized_alpha.py:solve_dynamic")
             parts = {
-                "Newton": cum("generalized_alpha.py:step"),
+                "Newton": cum("generalized_alpha.py:step") + cum("generalized_alpha.py:advance"),
                 "energy": cum("generalized_alpha.py:energies") + cum("generalized_alpha.py:record"),
                 "start": cum("generalized_alpha.py:initial_state") + cum("generalized_alpha.py:__init__"),
             }
