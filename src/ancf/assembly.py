@@ -198,14 +198,14 @@ class Assembler:
         positions = pattern.positions(*self.element_entries())  # (el, 8, 8)
         i, j = cable2d.UPPER_PAIRS.T
         self.kpos = np.ascontiguousarray(np.stack([positions[:, i, j].T, np.where(i != j, positions[:, j, i], -1).T]))
-        self.mass_data = np.zeros(pattern.nnz)
+        masses = cable2d.mass_matrices(self.mesh.element_length, self.mesh.element_rho_A)
         kr = np.empty((8, 8))
-        for el in range(self.mesh.n_elements):
-            L, rho_a = self.mesh.element_length[el], self.mesh.element_rho_A[el]
+        for el in np.flatnonzero(~self.identity):  # transformed elements: T_e^T M_e T_e
             na, nb = self.mesh.element_nodes[el]
-            _reduce_matrix(cable2d.mass_matrix(L, rho_a), self.cmap.T, na, nb, kr)
-            p = positions[el]
-            np.add.at(self.mass_data, p[p >= 0], kr[p >= 0])
+            _reduce_matrix(masses[el], self.cmap.T, na, nb, kr)
+            masses[el] = kr
+        valid = positions >= 0
+        self.mass_data = np.bincount(positions[valid], weights=masses[valid], minlength=pattern.nnz)
 
     @property
     def elements(self) -> tuple:

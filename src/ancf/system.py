@@ -121,17 +121,16 @@ class System:
     def _element_loads(self) -> np.ndarray:
         """Gravity and distributed loads of every element as element vectors (elements, 8)."""
         s, mesh = self.structure, self.mesh
-        g = np.array(s.gravity)
-        loads = np.array(
-            [cable2d.load_vector(L, g * ra) for L, ra in zip(mesh.element_length, mesh.element_rho_A)]
-        ).reshape(mesh.n_elements, 8)
+        gravity = np.array(s.gravity)[None, :] * mesh.element_rho_A[:, None]
+        loads = cable2d.load_vectors(mesh.element_length, gravity)
         names = [m.name for m in s.members]
         for load in s.distributed_loads:
             if load.member not in names:
                 raise ModelError(f"distributed load: no member called {load.member!r}; members are {names}")
             mi = names.index(load.member)
-            for el in range(mesh.member_first_element[mi], mesh.member_first_element[mi + 1]):
-                loads[el] += cable2d.load_vector(mesh.element_length[el], load.force_per_length)
+            els = slice(mesh.member_first_element[mi], mesh.member_first_element[mi + 1])
+            w = np.broadcast_to(np.asarray(load.force_per_length, dtype=float), (mesh.element_length[els].size, 2))
+            loads[els] += cable2d.load_vectors(mesh.element_length[els], w)
         return loads
 
     def _point_loads(self) -> np.ndarray:

@@ -365,18 +365,35 @@ def element_force(e, L: float, EA: float, EI: float, integration: Integration, w
     return rows[ROW_F : ROW_F + 8, 0].copy(), (K[:, 0][UPPER] if with_tangent else None)
 
 
+def mass_matrices(L, rho_A) -> np.ndarray:
+    """Consistent mass matrices int rhoA S^T S ds (n, 8, 8) of elements of lengths L (n,) and
+    rhoA (n,), integrated exactly (degree 6)."""
+    L, rho_A = np.atleast_1d(np.asarray(L, dtype=float)), np.atleast_1d(np.asarray(rho_A, dtype=float))
+    D = np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)  # S2, S4 carry a factor L
+    m = (rho_A * L)[:, None, None] * _MASS_XI * D[:, :, None] * D[:, None, :]
+    return np.einsum("enm,cd->encmd", m, np.eye(2)).reshape(-1, 8, 8)
+
+
 def mass_matrix(L: float, rho_A: float) -> np.ndarray:
-    """Consistent mass matrix int rhoA S^T S ds (8, 8), integrated exactly (degree 6)."""
-    D = np.array([1.0, L, 1.0, L])
-    return rho_A * L * np.kron(_MASS_XI * np.outer(D, D), np.eye(2))
+    """Consistent mass matrix (8, 8) of one element: mass_matrices for one."""
+    return mass_matrices(L, rho_A)[0]
+
+
+_LOAD_XI = np.zeros(4)  # int S_i dxi with S2, S4 taken per unit length
+for _xi, _w in zip(gauss(2).points, gauss(2).weights):
+    shape_functions(_xi, 1.0, _S)
+    _LOAD_XI += _w * _S
+
+
+def load_vectors(L, force_per_length) -> np.ndarray:
+    """Generalized forces int S^T w ds (n, 8) of constant forces per undeformed length w (n, 2)
+    on elements of lengths L (n,)."""
+    L = np.atleast_1d(np.asarray(L, dtype=float))
+    w = np.asarray(force_per_length, dtype=float).reshape(-1, 2)
+    s = L[:, None] * _LOAD_XI * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
+    return (s[:, :, None] * w[:, None, :]).reshape(-1, 8)
 
 
 def load_vector(L: float, force_per_length) -> np.ndarray:
-    """Generalized force int S^T w ds (8,) of a constant force per undeformed length w."""
-    rule = gauss(2)
-    S = np.empty(4)
-    s = np.zeros(4)
-    for xi, w in zip(rule.points, rule.weights):
-        shape_functions(xi, L, S)
-        s += w * L * S
-    return np.kron(s, np.asarray(force_per_length, dtype=float))
+    """Generalized force (8,) of one element: load_vectors for one."""
+    return load_vectors(L, force_per_length)[0]
