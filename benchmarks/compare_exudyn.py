@@ -167,10 +167,17 @@ def linear_solver_name(system) -> str:
         return "?"
 
 
+def solve_ancf(system, t_end: float, output_times):
+    """ancf's solve of the benchmark: generalized-alpha at STEP with the benchmark's Newton settings."""
+    import ancf
+
+    integrator = ancf.GeneralizedAlpha(rho_inf=RHO_INF)
+    return ancf.solve_dynamic(system, t_end, STEP, integrator, ancf.Newton(**ANCF_NEWTON), output_times=output_times)
+
+
 def run_ancf(
     method: str, n: int, t_end: float = T_END, output_times=(T_STRAIN,), system=None, label_solver=False
 ) -> dict:
-    import ancf
 
     setup = 0.0
     if system is None:
@@ -178,14 +185,7 @@ def run_ancf(
     outs = sorted({*output_times, t_end})
     rss0 = reset_peak()
     c0, t0 = time.process_time(), time.perf_counter()
-    traj = ancf.solve_dynamic(
-        system,
-        t_end,
-        STEP,
-        integrator=ancf.GeneralizedAlpha(rho_inf=RHO_INF),
-        newton=ancf.Newton(**ANCF_NEWTON),
-        output_times=outs,
-    )
+    traj = solve_ancf(system, t_end, outs)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     growth = peak_mib() - rss0 if rss0 is not None else None
     outputs = {}
@@ -724,16 +724,7 @@ def profile(sizes, methods) -> dict:
             plain = run_ancf(m, n, system=system, output_times=())
             pr = cProfile.Profile()
             pr.enable()
-            import ancf
-
-            traj = ancf.solve_dynamic(
-                system,
-                T_END,
-                STEP,
-                integrator=ancf.GeneralizedAlpha(rho_inf=RHO_INF),
-                newton=ancf.Newton(**ANCF_NEWTON),
-                output_times=[T_STRAIN],
-            )
+            traj = solve_ancf(system, T_END, [T_STRAIN])
             pr.disable()
             states[(n, m)] = (system, traj, plain)
             by_name = {}
