@@ -98,6 +98,18 @@ def test_compiled_stretches_take_the_same_steps_as_the_python_loop():
     assert fast.n_iterations_all == slow.n_iterations_all
 
 
+def test_a_step_that_fails_in_a_compiled_stretch_is_halved_as_in_the_python_loop():
+    """H2 = 0.001 on 4 elements halves steps that would raise the energy: the compiled stretch
+    hands its failed attempt to the Python loop, which halves it; the same run either way."""
+    system = ancf.System(stepped_beam("transformation", 0.001, 4))
+    fast = ancf.solve_dynamic(system, 2.5, 1e-2, output_times=[0.6, 2.5])
+    slow = ancf.solve_dynamic(system, 2.5, 1e-2, output_times=[0.6, 2.5], progress=lambda t: None)
+    assert fast.n_step_reductions > 0
+    assert fast.reductions == slow.reductions
+    assert fast.steps.t == slow.steps.t and np.array_equal(fast.q, slow.q)
+    assert fast.n_iterations_all == slow.n_iterations_all > fast.n_iterations  # failed attempts, counted once
+
+
 def test_output_instants_are_hit_exactly():
     system = soft_l_structure()
     tr = ancf.solve_dynamic(system, 0.1, 0.03, output_times=[0.01, 0.05, 0.1])

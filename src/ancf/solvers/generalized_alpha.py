@@ -181,7 +181,7 @@ class _Stepper:
 
     def step(self, q, v, a, aa, lam, h):
         """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
-        nw, params, settings = self.newton, self.params, self.settings
+        params, settings = self.params, self.settings
         if isinstance(self.solver, BandedLU):
             b = self.solver
             verdict, it, r, worst, factorizations, state, scale, energy = _step_banded(
@@ -199,21 +199,26 @@ class _Stepper:
         if verdict == CONVERGED:
             q1, v1, a1, aa1, lam_hat = state
             return q1, v1, a1, aa1, lam_hat * scale, it, r, energy
-        raise _Failure(_FAILURES[verdict].format(nw.max_iterations), r, worst)
+        raise self.failure(verdict, r, worst)
+
+    def failure(self, verdict, residual, worst) -> _Failure:
+        """The failure of a step that ended with this verdict."""
+        return _Failure(_FAILURES[verdict].format(self.newton.max_iterations), residual, worst)
 
     def advance(self, state, t, times, energy, energy_growth):
         """Fixed steps from t to each of times in one compiled call (banded solver), up to the
-        first that fails or raises the energy (left undone): steps done, state, energy, and the
-        iterations and residuals of the steps done."""
+        first that fails or raises the energy (left undone): steps done, state, energy, the
+        iterations and residuals of the steps done, and the failure of the next (None if all done)."""
         b = self.solver
         iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
-        done, *state, energy, factorizations, attempted = _advance_banded(
+        done, *state, energy, factorizations, attempted, verdict, r, worst = _advance_banded(
             self.band_args, *state, t, times, energy, energy_growth, self.params, *self.settings, self.R,
             b.U, b.B, b.kl, b.ku, b.piv, b.last, b.order, b.work, self.dx, self.Ma, iterations, residuals,
         )  # fmt: skip
         self.n_factorizations += factorizations
         self.n_iterations_all += attempted
-        return done, tuple(state), energy, iterations[:done], residuals[:done]
+        failure = None if verdict == CONVERGED else self.failure(verdict, r, worst)
+        return done, tuple(state), energy, iterations[:done], residuals[:done], failure
 
     def _newton_python(self, state, q, coefficients, settings):
         """Newton's loop with a sparse LU: the same verdicts as the compiled _newton_banded."""
@@ -260,12 +265,13 @@ def _dot(x, y):
     return v
 
 
-ITERATE, CONVERGED, NOT_FINITE, MAX_ITERATIONS, DIVERGES, SINGULAR = range(6)
+ITERATE, CONVERGED, NOT_FINITE, MAX_ITERATIONS, DIVERGES, SINGULAR, RAISES_ENERGY = range(7)
 _FAILURES = {
     NOT_FINITE: "the residual is not finite",
     MAX_ITERATIONS: "no convergence in {} iterations",
     DIVERGES: "Newton diverges",
     SINGULAR: "Newton's matrix is singular",
+    RAISES_ENERGY: "the step raises the total energy (a spurious Newton solution)",
 }
 
 
@@ -435,7 +441,8 @@ def _advance_banded(
     """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.advance).
 
     Returns the steps done, the state and energy after them, factorizations and Newton iterations
-    of all attempts; iterations and residuals of the steps done go into the arrays given.
+    of all attempts, and the verdict, residual and worst unknown of the step that failed
+    (CONVERGED if none did); iterations and residuals of the steps done go into the arrays given.
     """
     factorizations = attempted = 0
     for k in range(times.shape[0]):
@@ -445,15 +452,17 @@ def _advance_banded(
         )  # fmt: skip
         factorizations += nf
         attempted += it
-        if verdict != CONVERGED or _raises_energy(T, Ue, V, energy, energy_growth):
-            return k, q, v, a, aa, lam, energy, factorizations, attempted
+        if verdict == CONVERGED and _raises_energy(T, Ue, V, energy, energy_growth):
+            verdict, worst = RAISES_ENERGY, 0
+        if verdict != CONVERGED:
+            return k, q, v, a, aa, lam, energy, factorizations, attempted, verdict, r, worst
         q, v, a, aa, lam_hat = state
         lam = lam_hat * scale
         energy = T + Ue + V
         t = times[k]
         iterations[k] = it
         residuals[k] = r
-    return times.shape[0], q, v, a, aa, lam, energy, factorizations, attempted
+    return times.shape[0], q, v, a, aa, lam, energy, factorizations, attempted, CONVERGED, 0.0, 0
 
 
 @njit(cache=True)
@@ -579,15 +588,18 @@ def solve_dynamic(
     )
     wanted = np.array([record_every_step or bool(np.any(np.abs(outputs - tt) <= 1e-9 * step)) for tt in targets])
     # fixed steps with the banded solver run in compiled stretches up to the next output instant;
-    # a step that fails there is done again below, where it is halved
+    # a step that fails there goes on below, where it is halved
     compiled_stretches = not adaptive and progress is None and isinstance(stepper.solver, BandedLU)
     h_next = step
     i = 0
     while i < targets.shape[0]:
+        failed = None
         if compiled_stretches:
             rest = wanted[i:]
             end = i + int(np.argmax(rest)) if rest.any() else targets.shape[0] - 1
-            done, state, energy, its, res = stepper.advance(state, t, targets[i : end + 1], energy, energy_growth)
+            done, state, energy, its, res, failed = stepper.advance(
+                state, t, targets[i : end + 1], energy, energy_growth
+            )
             if done:
                 times = targets[i : i + done]
                 steps.t.extend(times.tolist())
@@ -605,9 +617,12 @@ def solve_dynamic(
         while t < t_next - 1e-12 * t_next:
             h = min(h, t_next - t)
             try:
+                if failed is not None:  # the attempt at the full step, made in the compiled stretch
+                    failed, failure = None, failed
+                    raise failure
                 *new, its, r, (T, U, V) = stepper.step(*state, h)
                 if _raises_energy(T, U, V, energy, energy_growth):
-                    raise _Failure("the step raises the total energy (a spurious Newton solution)", r, 0)
+                    raise stepper.failure(RAISES_ENERGY, r, 0)
                 if adaptive:
                     g = integrator
                     error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
