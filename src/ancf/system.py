@@ -7,7 +7,7 @@ combines mass, stiffness and constraint entries by adding data arrays.
 import numpy as np
 from numba import njit
 
-from ancf.assembly import Assembler, Pattern, assemble_elements, csr_matvec_add, total_energies, work_arrays
+from ancf.assembly import Assembler, Pattern, assemble_elements, total_energies, work_arrays
 from ancf.elements import cable2d
 from ancf.errors import ModelError
 from ancf.joints import (
@@ -186,10 +186,6 @@ class System:
             self._hess_pos,
             with_tangent,
         )
-
-    def add_mass_times(self, a: np.ndarray, out: np.ndarray) -> None:
-        """out[:n] += M a."""
-        csr_matvec_add(self.mass.indptr, self.mass.indices, self.mass.data, a, out, self.n)
 
     def strain_energy(self, q: np.ndarray) -> float:
         return self.assembler.strain_energy(q)

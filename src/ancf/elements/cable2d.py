@@ -252,6 +252,7 @@ def elastic_forces(nb, w, K, ax_xi, ax_w, bd_xi, bd_w, with_tangent):
             _gradient(w, 3, j, c[3], t3, ka0, ka1, kb0, kb1, wt * kappa)
             # kappa wt times the second derivatives of kappa(a, b) (d2kappa/db2 = 0):
             # d2kappa/da2 and d2kappa/(da_c db_d) = J_cd / nn - 2 a_c (a^T J)_d / nn^2
+            # (also without the tangent: a branch here stops the loop from vectorizing, 2x slower)
             wk = wt * kappa
             inv2 = inv * inv
             w[_H + j] = wk * (-4.0 * b1 * a0 * inv2 - 2.0 * kappa * inv + 8.0 * kappa * a0 * a0 * inv2)
