@@ -4,12 +4,13 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: paper test lint bench clean clean-cache
+.PHONY: paper test lint docs bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e ".[test,plot,io]"
+	$(BIN)/python -m pip install --quiet -e ".[test,plot,io,docs]"
+	$(BIN)/ancf warm-up
 	touch $(STAMP)
 
 paper: $(STAMP)
@@ -19,7 +20,11 @@ lint: $(STAMP)
 	$(BIN)/ruff check src tests examples benchmarks
 	$(BIN)/ruff format --check src tests examples benchmarks
 
-test: lint
+# the documentation site (MkDocs, strict: a broken link or a missing docstring target fails) in build/site
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --quiet
+
+test: lint docs
 	$(BIN)/python -m pytest -q
 
 # ancf against Exudyn on the stepped beam (benchmarks/README.md); Exudyn only for this target
@@ -33,4 +38,4 @@ clean-cache:
 	find src -name '*.nbi' -delete -o -name '*.nbc' -delete
 
 clean: clean-cache
-	rm -rf $(VENV) results
+	rm -rf $(VENV) results build

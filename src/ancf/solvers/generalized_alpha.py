@@ -398,7 +398,7 @@ def solve_dynamic(
                 message = (
                     f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
                     f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
-                    f"{system.describe_unknown(fail.worst)}. Output up to t = {t:.6g} s is kept."
+                    f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: {len(records)}."
                 )
                 err = SolverError(message)
                 err.trajectory = trajectory(False, message)

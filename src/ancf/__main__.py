@@ -1,0 +1,7 @@
+"""`python -m ancf`: the `ancf` command (ancf.cli)."""
+
+import sys
+
+from ancf.cli import main
+
+sys.exit(main())
