@@ -116,13 +116,18 @@ def reduce_vectors(g: ElementArrays, vectors: np.ndarray, n: int) -> np.ndarray:
     return np.bincount(g.dofs[valid], weights=f[valid], minlength=n)
 
 
-def element_values(g: ElementArrays, x: np.ndarray, rates: bool = False) -> np.ndarray:
-    """Element coordinates (k, c) at reduced coordinates x (rates: velocities or accelerations, no offsets)."""
-    e = np.where(g.dofs >= 0, x[np.maximum(g.dofs, 0)], 0.0)
-    rows = np.flatnonzero(g.mapped >= 0)
-    e[rows] = np.einsum("eij,ej->ei", g.maps[g.mapped[rows]], e[rows])
-    if not rates:
-        e[rows] += g.offsets[g.mapped[rows]]
+def element_values(g: ElementArrays, x: np.ndarray, rates: bool = False, elements=None) -> np.ndarray:
+    """Coordinates (..., k, c) of the group's elements (or those at the indices `elements`) at
+    reduced coordinates x (..., n), for one state or many (rates: velocities or accelerations, no
+    offsets)."""
+    index = np.arange(g.dofs.shape[0]) if elements is None else np.asarray(elements)
+    dofs, mapped = g.dofs[index], g.mapped[index]
+    e = np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0)
+    rows = np.flatnonzero(mapped >= 0)
+    if rows.size:
+        e[..., rows, :] = np.einsum("eij,...ej->...ei", g.maps[mapped[rows]], e[..., rows, :])
+        if not rates:
+            e[..., rows, :] += g.offsets[mapped[rows]]
     return e
 
 

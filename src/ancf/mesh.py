@@ -91,15 +91,17 @@ class Mesh:
         """All mesh nodes at xy (several at a joint, one inside a member, none elsewhere)."""
         return sorted(int(i) for i in self._node_tree.query_ball_point(np.asarray(xy, dtype=float), self.tolerance))
 
-    def member_element_at(self, member: int, s: float) -> tuple[int, float]:
-        """Element index and xi in [0, 1] at arc length s of a member."""
+    def member_elements_at(self, member: int, s) -> tuple[np.ndarray, np.ndarray]:
+        """Element indices and xi in [0, 1] at arc lengths s (array) of a member."""
         first, last = self.member_first_element[member], self.member_first_element[member + 1]
         m = self.structure.members[member]
-        if not -1e-12 * m.length <= s <= m.length * (1 + 1e-12):
-            raise ModelError(f"member {m.name!r}: arc length {s} outside [0, {m.length}]")
+        s = np.atleast_1d(np.asarray(s, dtype=float))
+        outside = (s < -1e-12 * m.length) | (s > m.length * (1 + 1e-12))
+        if np.any(outside):
+            raise ModelError(f"member {m.name!r}: arc length {s[outside][0]} outside [0, {m.length}]")
         x = np.clip(s / m.length, 0.0, 1.0) * (last - first)
-        k = min(int(x), last - first - 1)
-        return int(first + k), float(x - k)
+        k = np.minimum(x.astype(np.int64), last - first - 1)
+        return first + k, x - k
 
 
 def _tolerance(structure: Structure) -> float:

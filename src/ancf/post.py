@@ -1,9 +1,13 @@
 """Strain, curvature and section forces along members and on each side of every joint.
 
+Every function takes one state (q of shape (n,)) or many at once (shape (k, n), e.g. all output
+instants of a trajectory), and then returns arrays with a leading axis of k.
+
 Two joint strains are reported for every member end at a joint:
 - kinematic: the element's own strain at its end (for a beam, (|r'|^2 - 1)/2 of the end node's slope);
 - force balance: the axial component N of the force the member's end element exerts on the joint
-  (elastic force plus inertia share minus load share), N/(EA) (docs/theory.md).
+  (elastic force plus inertia share minus load share), N/(EA) (docs/theory.md). This is the
+  joint value to use: it is right whichever joint method made the motion.
 """
 
 from dataclasses import dataclass
@@ -18,14 +22,15 @@ from ancf.system import System
 
 @dataclass(frozen=True)
 class SectionValues:
-    """Values at points of a member: Green-Lagrange strain, curvature, EA eps, EI kappa, position."""
+    """Values at points s of a member (arrays (p,), or (k, p) for k states): Green-Lagrange strain,
+    curvature, axial force EA eps, moment EI kappa, position (..., p, 2)."""
 
     s: np.ndarray
     strain: np.ndarray
     curvature: np.ndarray
     axial_force: np.ndarray
     moment: np.ndarray
-    position: np.ndarray  # (points, 2)
+    position: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -41,8 +46,47 @@ class JointSide:
     curvature: float
     moment: float
     force_axial: float  # N from the joint's force balance, tension positive
-    force_strain: float  # N / EA
+    force_strain: float  # N / EA: the joint strain to use
     force: tuple[float, float]  # f_j = Q_int + M a - Q_ext of the end element, position rows at the joint
+
+
+@dataclass(frozen=True)
+class JointSideTable:
+    """Every side of every joint (j sides) over k states: labels (j,) and values (k, j)."""
+
+    joint: np.ndarray
+    xy: np.ndarray  # (j, 2)
+    method: list[str]
+    member: list[str]
+    end: list[str]
+    strain: np.ndarray
+    curvature: np.ndarray
+    moment: np.ndarray
+    force_axial: np.ndarray
+    force_strain: np.ndarray
+    force: np.ndarray  # (k, j, 2)
+
+    def __getitem__(self, i: int) -> list[JointSide]:
+        return self.at(i)
+
+    def at(self, i: int) -> list[JointSide]:
+        """The sides at state i (also table[i])."""
+        return [
+            JointSide(
+                int(self.joint[j]),
+                (float(self.xy[j, 0]), float(self.xy[j, 1])),
+                self.method[j],
+                self.member[j],
+                self.end[j],
+                float(self.strain[i, j]),
+                float(self.curvature[i, j]),
+                float(self.moment[i, j]),
+                float(self.force_axial[i, j]),
+                float(self.force_strain[i, j]),
+                (float(self.force[i, j, 0]), float(self.force[i, j, 1])),
+            )  # fmt: skip
+            for j in range(len(self.member))
+        ]
 
 
 def _member_index(system: System, member: str) -> int:
@@ -51,22 +95,23 @@ def _member_index(system: System, member: str) -> int:
 
 
 def member_values(system: System, q: np.ndarray, member: str, s) -> SectionValues:
-    """Strain, curvature and section forces at arc lengths s (scalar or array) of a member."""
+    """Strain, curvature and section forces at arc lengths s (scalar or array) of a member, for one
+    state q (n,) or many (k, n)."""
     mesh = system.mesh
     mi = _member_index(system, member)
     m = system.structure.members[mi]
     s = np.atleast_1d(np.asarray(s, dtype=float))
-    located = [mesh.member_element_at(mi, si) for si in s]
-    els = np.array([el for el, _ in located], dtype=np.int64)
-    xi = np.array([x for _, x in located])
-    g = int(mesh.element_group[els[0]])
-    e = system.element_values(q)[g][mesh.element_in_group[els]]
+    els, xi = mesh.member_elements_at(mi, s)
+    e = system.element_values(q, int(mesh.element_group[els[0]]), mesh.element_in_group[els])  # (..., p, c)
     v = m.element_type.section_values(e, mesh.element_length[els], xi)
     return SectionValues(s, v.strain, v.curvature, m.EA * v.strain, m.EI * v.curvature, v.position)
 
 
 def along_member(system: System, q: np.ndarray, member: str, points_per_element: int = 8) -> SectionValues:
-    """Values at evenly spaced points of every element of a member, both element ends included."""
+    """Values at evenly spaced points of every element of a member, both element ends included.
+
+    Between the element's own sample points (sample_points) the axial strain of the cubic beam is
+    polluted by bending: use these points for the shape, the curvature and the moment."""
     m = system.structure.member(member)
     s = np.linspace(0.0, m.length, m.elements * points_per_element + 1)
     return member_values(system, q, member, s)
@@ -82,11 +127,19 @@ def sample_points(system: System, member: str) -> np.ndarray:
 
 
 def member_nodes(system: System, x: np.ndarray, member: str, rates: bool = False) -> np.ndarray:
-    """The coordinates (nodes, coordinates per node) of a member's mesh nodes at reduced x."""
-    mesh = system.mesh
+    """The coordinates (..., nodes, coordinates per node) of a member's mesh nodes at reduced x
+    (n,) or (k, n) (rates: velocities or accelerations, no offsets)."""
+    mesh, cmap = system.mesh, system.cmap
     mi = _member_index(system, member)
     first, last = mesh.member_first_node[mi], mesh.member_first_node[mi + 1]
-    return np.stack([system.cmap.node_values(x, node, rates) for node in range(first, last)])
+    blocks = np.arange(cmap.node_first_block[first], cmap.node_first_block[last])
+    dofs = cmap.dofs[blocks]
+    values = np.einsum("bij,...bj->...bi", cmap.T[blocks], np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0))
+    if not rates:
+        values = values + cmap.offset[blocks]
+    sizes = [size for _, size in system.structure.members[mi].element_type.blocks]
+    per_node = values.reshape(values.shape[:-2] + (last - first, len(sizes), values.shape[-1]))
+    return np.concatenate([per_node[..., b, :size] for b, size in enumerate(sizes)], axis=-1)
 
 
 def point_position(system: System, q: np.ndarray, xy) -> np.ndarray:
@@ -97,48 +150,63 @@ def point_position(system: System, q: np.ndarray, xy) -> np.ndarray:
     return system.cmap.block_values(q, system.cmap.block_of(nodes[0], POSITION))
 
 
-def joint_sides(system: System, q: np.ndarray, a: np.ndarray | None = None) -> list[JointSide]:
-    """Values on every side of every joint at coordinates q and accelerations a (None: statics)."""
+def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None) -> JointSideTable:
+    """Values on every side of every joint at states q (k, n) with accelerations a (k, n) (None:
+    statics), in one pass over the joints' end elements."""
     mesh, structure = system.mesh, system.structure
+    q = np.atleast_2d(q)
+    k = q.shape[0]
     ends = [(j, end) for j, joint in enumerate(system.cmap.joints) for end in joint.ends]
-    values = system.element_values(q)
-    rates = None if a is None else system.element_values(a, rates=True)
-    sides: dict[int, JointSide] = {}
+    count = len(ends)
+    values = {name: np.zeros((k, count)) for name in ("strain", "curvature", "moment", "force_axial", "force_strain")}
+    force = np.zeros((k, count, 2))
     for g, group in enumerate(mesh.groups):
-        mine = [(k, j, end) for k, (j, end) in enumerate(ends) if mesh.element_group[end.element] == g]
+        mine = [i for i, (_, end) in enumerate(ends) if mesh.element_group[end.element] == g]
         if not mine:
             continue
         t = group.element_type
-        els = np.array([end.element for _, _, end in mine])
+        els = np.array([ends[i][1].element for i in mine])
         local = mesh.element_in_group[els]
-        members = [structure.members[end.member] for _, _, end in mine]
+        members = [structure.members[ends[i][1].member] for i in mine]
         properties = {p: np.array([getattr(m, p) for m in members], dtype=float) for p in t.properties}
-        parameters = t.parameters(mesh.element_length[els], properties, system.integration)
-        E = values[g][local]
-        A = np.zeros_like(E) if rates is None else rates[g][local]
-        F = np.empty_like(E)
+        parameters = t.parameters(
+            np.tile(mesh.element_length[els], k), {p: np.tile(v, k) for p, v in properties.items()}, system.integration
+        )
+        E = system.element_values(q, g, local)  # (k, sides, c)
+        A = np.zeros_like(E) if a is None else system.element_values(np.atleast_2d(a), g, local, rates=True)
+        F = np.empty((k * len(mine), E.shape[-1]))
         work, K = np.zeros(t.batch_rows * CHUNK), np.zeros((t.packed, CHUNK))
-        element_forces(parameters, work, K, E, A, False, rates is not None, F, F[:0])
-        F -= system.element_loads[g][local]
-        xi = np.array([float(end.local_node) / (t.nodes - 1) for _, _, end in mine])
-        v = t.section_values(E, mesh.element_length[els], xi)
-        for i, (k, j, end) in enumerate(mine):
-            m = members[i]
-            rows = t.block_slice(end.local_node, POSITION)
-            f = F[i, rows]
-            N = float(f @ (end.outward_sign * v.tangent[i]))
-            joint = system.cmap.joints[j]
-            sides[k] = JointSide(
-                joint=j,
-                xy=joint.xy,
-                method=joint.method,
-                member=m.name,
-                end="start" if end.at_start else "end",
-                strain=float(v.strain[i]),
-                curvature=float(v.curvature[i]),
-                moment=m.EI * float(v.curvature[i]),
-                force_axial=N,
-                force_strain=N / m.EA,
-                force=(float(f[0]), float(f[1])),
-            )
-    return [sides[k] for k in range(len(ends))]
+        element_forces(parameters, work, K, E.reshape(F.shape), A.reshape(F.shape), False, a is not None, F, F[:0])
+        F = F.reshape(E.shape) - system.element_loads[g][local]
+        local_node = np.array([ends[i][1].local_node for i in mine])
+        v = t.section_values(E, mesh.element_length[els], local_node / (t.nodes - 1))
+        tangent = v.tangent
+        sign = np.array([ends[i][1].outward_sign for i in mine])
+        for c, i in enumerate(mine):
+            rows = t.block_slice(int(local_node[c]), POSITION)
+            f = F[:, c, rows]
+            force[:, i] = f
+            N = np.einsum("kd,kd->k", f, sign[c] * tangent[:, c])
+            m = members[c]
+            values["force_axial"][:, i] = N
+            values["force_strain"][:, i] = N / m.EA
+        strain, curvature = v.strain, v.curvature
+        EI = np.array([m.EI for m in members])
+        values["strain"][:, mine] = strain
+        values["curvature"][:, mine] = curvature
+        values["moment"][:, mine] = EI * curvature
+    joints = system.cmap.joints
+    return JointSideTable(
+        joint=np.array([j for j, _ in ends], dtype=np.int64),
+        xy=np.array([joints[j].xy for j, _ in ends], dtype=float).reshape(-1, 2),
+        method=[joints[j].method for j, _ in ends],
+        member=[structure.members[end.member].name for _, end in ends],
+        end=["start" if end.at_start else "end" for _, end in ends],
+        force=force,
+        **values,
+    )
+
+
+def joint_sides(system: System, q: np.ndarray, a: np.ndarray | None = None) -> list[JointSide]:
+    """Values on every side of every joint at coordinates q and accelerations a (None: statics)."""
+    return joint_side_table(system, q[None], None if a is None else a[None]).at(0)

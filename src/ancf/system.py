@@ -261,9 +261,10 @@ class System:
         """max |C(q)| over the constraints (0 without)."""
         return float(np.abs(cons.values(self.constraints, q)).max(initial=0.0))
 
-    def element_values(self, q: np.ndarray, rates: bool = False) -> list[np.ndarray]:
-        """Element coordinates (k, c) of every group at reduced coordinates q (rates: no offsets)."""
-        return [element_values(g, q, rates) for g in self.groups]
+    def element_values(self, q: np.ndarray, group: int, elements=None, rates: bool = False) -> np.ndarray:
+        """Element coordinates (..., k, c) of a group's elements (all, or those at the indices
+        `elements` of the group) at reduced coordinates q (..., n) (rates: no offsets)."""
+        return element_values(self.groups[group], q, rates, elements)
 
     def element_dofs(self) -> np.ndarray:
         """(elements, c) reduced coordinates of every element in mesh order, -1 padded to the widest type."""

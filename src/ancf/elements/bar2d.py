@@ -145,16 +145,17 @@ def load_vectors(L, force_per_length) -> np.ndarray:
     return np.concatenate([half, half], axis=1)
 
 
-def section_values(e, L, xi, parameters=None, index=None) -> SectionSample:
-    """Strain, curvature (0), position and unit axis tangent at xi (k,) of elements e (k, 4)."""
-    e, L, xi = np.atleast_2d(e), np.asarray(L, dtype=float), np.asarray(xi, dtype=float)
-    d = e[:, 2:] - e[:, :2]
-    n = np.einsum("kc,kc->k", d, d) / L**2
+def section_values(e, L, xi) -> SectionSample:
+    """Strain, curvature (0), position and unit axis tangent at xi (p,) of elements of lengths L (p,)
+    with coordinates e (..., p, 4): one state or many (leading axes)."""
+    e, L, xi = np.asarray(e, dtype=float), np.asarray(L, dtype=float), np.asarray(xi, dtype=float)
+    d = e[..., 2:] - e[..., :2]
+    n = (d[..., 0] ** 2 + d[..., 1] ** 2) / L**2
     return SectionSample(
         strain=0.5 * (n - 1.0),
         curvature=np.zeros_like(n),
-        position=e[:, :2] + xi[:, None] * d,
-        tangent=d / np.linalg.norm(d, axis=1)[:, None],
+        position=e[..., :2] + xi[:, None] * d,
+        tangent=d / np.linalg.norm(d, axis=-1)[..., None],
     )
 
 

@@ -40,7 +40,7 @@ class ElementType:
     parameters: Callable  # (lengths, {property: values}, integration) -> the kernels' parameters
     mass_matrices: Callable  # (lengths, rho_A, parameters) -> (elements, c, c)
     load_vectors: Callable  # (lengths, force per length (elements, dimension)) -> (elements, c)
-    section_values: Callable  # (e (k, c), lengths (k,), xi (k,), parameters, index (k,)) -> SectionSample
+    section_values: Callable  # (e (..., p, c), lengths (p,), xi (p,)) -> SectionSample of arrays (..., p)
     sample_points: Callable  # (integration) -> xi in [0, 1] where the axial strain is meaningful
 
     @property

@@ -380,21 +380,22 @@ def load_vectors(L, force_per_length) -> np.ndarray:
     return (s[:, :, None] * w[:, None, :]).reshape(-1, 8)
 
 
-def section_values(e, L, xi, parameters=None, index=None) -> SectionSample:
-    """Strain, curvature, position and unit axis tangent at xi (k,) of elements with coordinates e (k, 8)."""
-    e, L, xi = np.atleast_2d(e), np.asarray(L, dtype=float), np.asarray(xi, dtype=float)
+def section_values(e, L, xi) -> SectionSample:
+    """Strain, curvature, position and unit axis tangent at xi (p,) of elements of lengths L (p,)
+    with coordinates e (..., p, 8): one state or many (leading axes)."""
+    e, L, xi = np.asarray(e, dtype=float), np.asarray(L, dtype=float), np.asarray(xi, dtype=float)
     x2, x3 = xi * xi, xi * xi * xi
-    S = np.stack([1 - 3 * x2 + 2 * x3, L * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)], axis=1)
-    dS = np.stack([(6 * x2 - 6 * xi) / L, 1 - 4 * xi + 3 * x2, (6 * xi - 6 * x2) / L, 3 * x2 - 2 * xi], axis=1)
-    ddS = np.stack([(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L], axis=1)
-    nodal = e.reshape(-1, 4, 2)
-    r, a, b = (np.einsum("kn,knc->kc", f, nodal) for f in (S, dS, ddS))
-    n = np.einsum("kc,kc->k", a, a)
+    S = np.stack([1 - 3 * x2 + 2 * x3, L * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)], axis=-1)
+    dS = np.stack([(6 * x2 - 6 * xi) / L, 1 - 4 * xi + 3 * x2, (6 * xi - 6 * x2) / L, 3 * x2 - 2 * xi], axis=-1)
+    ddS = np.stack([(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L], axis=-1)
+    nodal = e.reshape(e.shape[:-1] + (4, 2))
+    r, a, b = (np.einsum("pn,...pnc->...pc", f, nodal) for f in (S, dS, ddS))
+    n = a[..., 0] ** 2 + a[..., 1] ** 2
     return SectionSample(
         strain=0.5 * (n - 1.0),
-        curvature=(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]) / n,
+        curvature=(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]) / n,
         position=r,
-        tangent=a / np.sqrt(n)[:, None],
+        tangent=a / np.sqrt(n)[..., None],
     )
 
 

@@ -1,4 +1,7 @@
-"""Figures of a results.h5 file: strain and curvature along the members, deformed shape, energies."""
+"""Figures of a results.h5 file: strain and curvature along the members, deformed shape, energies.
+
+The strain and curvature are drawn at the members' sample points (the element ends and the axial
+rule's points, where the axial strain is meaningful), the shape through evenly spaced points."""
 
 from pathlib import Path
 
@@ -7,6 +10,8 @@ import numpy as np
 from ancf.io.results import FORMAT
 
 MAX_CURVES = 8
+MAX_MODES = 6
+MODE_AMPLITUDE = 0.1  # drawn largest mode displacement, a fraction of the structure's size
 
 
 def _instants(n: int) -> list[int]:
@@ -16,47 +21,70 @@ def _instants(n: int) -> list[int]:
 
 def _label(f, i: int) -> str:
     t = f["time"][i]
-    return f"load factor {t:g}" if f.attrs["analysis"] == "static" else f"t = {t:g} s"
+    return f"t = {t:g} s" if f.attrs["analysis"] == "dynamic" else f"load factor {t:g}"
 
 
-def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Path]:
-    """Write strain.png, shape.png and (dynamic, two or more instants) energy.png to out; return the paths."""
+def open_results(results_file: Path):
+    """The results file opened for reading (an h5py.File); ValueError if it is not one of ours."""
     import h5py
-    import matplotlib.pyplot as plt
 
     try:
         f = h5py.File(results_file, "r")
     except OSError as err:
         raise ValueError(f"{results_file}: cannot open as HDF5 ({err})") from None
-    with f:
-        if f.attrs.get("format") != FORMAT:
-            raise ValueError(f"{results_file}: not a results file written by 'ancf run'")
+    if f.attrs.get("format") != FORMAT or "members" not in f:
+        f.close()
+        raise ValueError(f"{results_file}: not a results file written by 'ancf run' or ancf.save")
+    return f
+
+
+def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Path]:
+    """Write strain.png, shape.png, energy.png (dynamic, two or more instants) and modes.png (modal)
+    to out; return the paths."""
+    import matplotlib.pyplot as plt
+
+    with open_results(results_file) as f:
         out.mkdir(parents=True, exist_ok=True)
-        title = str(f.attrs["model_name"])
+        title = str(f.attrs.get("model_name", Path(results_file).stem))
         members = sorted(f["members"], key=lambda name: f["members"][name].attrs["index"])
         shown = _instants(len(f["time"]))
         written = []
 
-        fig, axes = plt.subplots(2, len(members), figsize=(4.5 * len(members), 6), squeeze=False, sharex="col")
+        fig, axes = plt.subplots(
+            2, len(members), figsize=(4.5 * len(members), 6.5), squeeze=False, sharex="col", layout="constrained"
+        )
+        sides = f["joint_sides"]
+        side_member, side_end = list(sides.attrs["member"]), list(sides.attrs["end"])
         for col, name in enumerate(members):
             g = f["members"][name]
-            for i in shown:
-                axes[0, col].plot(g["s"][:], g["strain"][i], label=_label(f, i))
-                axes[1, col].plot(g["s"][:], g["curvature"][i])
+            length = g.attrs["length"]
+            ends = [
+                (j, 0.0 if e == "start" else length) for j, (m, e) in enumerate(zip(side_member, side_end)) if m == name
+            ]
+            for n, i in enumerate(shown):
+                axes[0, col].plot(g["s"][:], g["strain"][i], ".-", color=f"C{n}", label=_label(f, i))
+                axes[1, col].plot(g["s"][:], g["curvature"][i], ".-", color=f"C{n}")
+                for j, s in ends:  # the joint strain to use, at the member's end
+                    axes[0, col].plot(
+                        s, sides["force_strain"][i, j], "D", mfc="none", ms=8, color=f"C{n}",
+                        label="force-balance joint strain" if n == 0 else None,
+                    )  # fmt: skip
             axes[0, col].set_title(f"member {name}")
             axes[1, col].set_xlabel("arc length s [m]")
         axes[0, 0].set_ylabel("axial strain")
         axes[1, 0].set_ylabel("curvature [1/m]")
-        axes[0, 0].legend(fontsize="small")
         fig.suptitle(title)
-        fig.tight_layout()
+        handles = {}
+        for ax in axes[0]:
+            handles.update(zip(*reversed(ax.get_legend_handles_labels())))
+        fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=4, fontsize="small")
         written.append(out / "strain.png")
         fig.savefig(written[-1], dpi=120)
         plt.close(fig)
 
-        fig, ax = plt.subplots(figsize=(6, 5))
+        fig, ax = plt.subplots(figsize=(6, 5.5), layout="constrained")
         for k, name in enumerate(members):
-            g = f["members"][name]
+            g = f["members"][name]["shape"]
             ref = g["reference_position"][:]
             ax.plot(ref[:, 0], ref[:, 1], "k--", lw=0.8, label="undeformed" if k == 0 else None)
             for j, i in enumerate(shown):
@@ -66,17 +94,16 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_title(title if scale == 1 else f"{title} (displacements x {scale:g})")
-        ax.legend(fontsize="small")
-        fig.tight_layout()
+        fig.legend(loc="outside lower center", ncols=4, fontsize="small")  # beside the structure, not over it
         written.append(out / "shape.png")
         fig.savefig(written[-1], dpi=120)
         plt.close(fig)
 
         if f.attrs["analysis"] == "dynamic" and len(f["time"]) >= 2:
             fig, ax = plt.subplots(figsize=(6, 4))
-            marker = "o" if len(f["time"]) <= 20 else None
+            few = len(f["time"]) <= 20  # output instants only: no line that suggests values in between
             for name in ("kinetic", "strain", "potential", "total"):
-                ax.plot(f["time"][:], f["energy"][name][:], marker=marker, label=name)
+                ax.plot(f["time"][:], f["energy"][name][:], "o" if few else "-", label=name)
             ax.set_xlabel("t [s]")
             ax.set_ylabel("energy [J]")
             ax.set_title(title)
@@ -85,4 +112,35 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
             written.append(out / "energy.png")
             fig.savefig(written[-1], dpi=120)
             plt.close(fig)
+        if "modes" in f:
+            written.append(_modes_figure(f, members, title, out / "modes.png"))
     return written
+
+
+def _modes_figure(f, members: list[str], title: str, path: Path) -> Path:
+    """The first MAX_MODES mode shapes, each over the state the modes are about."""
+    import matplotlib.pyplot as plt
+
+    frequency = f["modes"]["frequency"][:]
+    count = min(len(frequency), MAX_MODES)
+    shapes = [f["members"][name]["shape"] for name in members]
+    ref = np.vstack([g["reference_position"][:] for g in shapes])
+    amplitude = MODE_AMPLITUDE * max(np.ptp(ref[:, 0]), np.ptp(ref[:, 1]))
+    columns = min(count, 3)
+    rows = -(-count // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(4 * columns, 3.6 * rows), squeeze=False, layout="constrained")
+    for k, ax in enumerate(axes.flat):
+        if k >= count:
+            ax.set_axis_off()
+            continue
+        for g in shapes:
+            base = g["position"][0]
+            moved = base + amplitude * g["mode_displacement"][k]
+            ax.plot(base[:, 0], base[:, 1], "k--", lw=0.8)
+            ax.plot(moved[:, 0], moved[:, 1], color="C0")
+        ax.set_aspect("equal")
+        ax.set_title(f"mode {k + 1}: {frequency[k]:.4g} Hz")
+    fig.suptitle(f"{title}: mode shapes (dashed: the state they are about)")
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

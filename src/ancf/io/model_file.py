@@ -77,6 +77,27 @@ class DynamicAnalysis:
 
 
 @dataclass(frozen=True)
+class ModalAnalysis:
+    """The `modes` lowest linear modes (None: 10, or all if the structure has fewer) about the
+    undeformed reference state (about "reference") or about the static equilibrium under the
+    model's loads (about "static", reached by `static`)."""
+
+    modes: int | None = None
+    about: str = "reference"
+    static: StaticAnalysis = StaticAnalysis()
+
+    kind: ClassVar[str] = "modal"
+    ABOUT: ClassVar[tuple[str, ...]] = ("reference", "static")
+
+    def settings(self) -> dict:
+        """The settings under their model-file keys (the static ones only about an equilibrium)."""
+        settings = {"type": self.kind, "modes": self.modes, "about": self.about}
+        if self.about == "static":
+            settings.update({k: v for k, v in self.static.settings().items() if k != "type"})
+        return settings
+
+
+@dataclass(frozen=True)
 class Model:
     """A model file read and checked: the structure, its System and the analysis to run."""
 
@@ -86,7 +107,7 @@ class Model:
     description: str
     structure: Structure
     system: System
-    analysis: StaticAnalysis | DynamicAnalysis
+    analysis: StaticAnalysis | DynamicAnalysis | ModalAnalysis
 
 
 class _Table:
@@ -363,18 +384,30 @@ def _output_times(t: _Table, t_end: float) -> tuple[float, ...] | None:
     return tuple(times)
 
 
-def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis:
-    kind = t.get("type", _one_of("static", "dynamic"), "static")
+def _static(t: _Table, *extra: str) -> StaticAnalysis:
+    """The static settings of table t (which may also hold the keys `extra`)."""
+    t.allow("type", "load_steps", "newton_rtol", "newton_xtol", "max_iterations", *extra)
     d = Newton()
+    newton = replace(
+        STATIC_NEWTON,
+        rtol=t.get("newton_rtol", _positive, d.rtol),
+        xtol=t.get("newton_xtol", _positive, d.xtol),
+        max_iterations=t.get("max_iterations", _count, d.max_iterations),
+    )
+    return StaticAnalysis(load_steps=t.get("load_steps", _count, StaticAnalysis.load_steps), newton=newton)
+
+
+def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
+    kind = t.get("type", _one_of("static", "dynamic", "modal"), "static")
     if kind == "static":
-        t.allow("type", "load_steps", "newton_rtol", "newton_xtol", "max_iterations")
-        newton = replace(
-            STATIC_NEWTON,
-            rtol=t.get("newton_rtol", _positive, d.rtol),
-            xtol=t.get("newton_xtol", _positive, d.xtol),
-            max_iterations=t.get("max_iterations", _count, d.max_iterations),
-        )
-        return StaticAnalysis(load_steps=t.get("load_steps", _count, StaticAnalysis.load_steps), newton=newton)
+        return _static(t)
+    if kind == "modal":
+        about = t.get("about", _one_of(*ModalAnalysis.ABOUT), ModalAnalysis.about)
+        static = _static(t, "modes", "about") if about == "static" else StaticAnalysis()
+        if about == "reference":
+            t.allow("type", "modes", "about")
+        return ModalAnalysis(modes=t.get("modes", _count, None), about=about, static=static)
+    d = Newton()
     t.allow(
         "type",
         "t_end",
@@ -421,4 +454,11 @@ def read_model(path) -> Model:
     structure = _fill(_wrapped(model, "joint_method", Structure, joint_method=joint_method), root)
     analysis = _analysis(root.table("analysis"))
     system = _system(path, structure, integration)
+    if analysis.kind == "modal":
+        free = system.n - system.m
+        if analysis.modes is not None and analysis.modes > free:
+            raise ModelError(
+                f"{path}: analysis.modes: {analysis.modes} modes asked, the structure has {free} degrees of freedom"
+            )
+        analysis = replace(analysis, modes=analysis.modes or min(10, free))
     return Model(path, source, name, description, structure, system, analysis)

@@ -1,31 +1,44 @@
 """Results of one analysis at its output instants: post-processing, results.h5 and summary.json.
 
-The file layouts are documented in docs/model-file.md ("Output files").
+The file layouts are documented in docs/model-file.md ("Output files"). Section values along the
+members are given at the points where they are meaningful: the element ends and the points of
+the axial rule (ancf.post.sample_points); positions for drawing the shape also at evenly spaced
+points (SHAPE_POINTS_PER_ELEMENT).
 """
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 import ancf
-from ancf.io.model_file import Model
-from ancf.post import JointSide, SectionValues, along_member, joint_sides, member_nodes
+from ancf.post import JointSideTable, SectionValues, joint_side_table, member_nodes, member_values, sample_points
 from ancf.solution import Trajectory
+from ancf.solvers.modal import Modes
 from ancf.solvers.static import StaticSolution
 from ancf.system import System
 
 FORMAT = "ancf-results"
 FORMAT_VERSION = 2
-POINTS_PER_ELEMENT = 8
+SHAPE_POINTS_PER_ELEMENT = 8
+UNITS = {
+    "time": "s", "q": "m or 1", "v": "m/s or 1/s", "a": "m/s^2 or 1/s^2", "lam": "N or N m", "constraint_residual": "1",
+    "strain": "1", "s": "m", "position": "m",
+    "reference_position": "m", "curvature": "1/m", "axial_force": "N", "moment": "N m", "force_strain": "1",
+    "force_axial": "N", "force": "N", "xy": "m", "node_coordinates": "m or 1", "node_reference": "m or 1",
+    "omega": "rad/s", "frequency": "Hz", "omega_squared": "rad^2/s^2", "mode_displacement": "1",
+}  # fmt: skip
 
 
 @dataclass
 class Results:
     """States at the output instants with their post-processed values and the run's statistics.
 
-    For a static analysis there is one instant, the final state, and `t` holds its load factor 1.
+    For a static analysis there is one instant, the final state, and `t` holds its load factor 1;
+    for a modal one, the state the modes are about (the reference or a static equilibrium), with
+    the modes.
     """
 
     system: System
@@ -40,44 +53,79 @@ class Results:
     potential: np.ndarray
     constraint_residual: np.ndarray
     statistics: dict
-    members: dict[str, list[SectionValues]] = field(init=False)  # values along each member, per instant
-    sides: list[list[JointSide]] = field(init=False)  # every joint side, per instant
+    modes: Modes | None = None
+    members: dict[str, SectionValues] = field(init=False)  # at each member's sample points, arrays (k, p)
+    shapes: dict[str, SectionValues] = field(init=False)  # at evenly spaced points, for drawing, (k, p)
+    sides: JointSideTable = field(init=False)  # every joint side, values (k, j)
+    mode_displacements: dict[str, np.ndarray] = field(init=False)  # at the shape's points, (modes, p, 2)
 
     def __post_init__(self):
         s = self.system
-        self.members = {
-            m.name: [along_member(s, q, m.name, POINTS_PER_ELEMENT) for q in self.q] for m in s.structure.members
-        }
-        self.sides = [joint_sides(s, q, a) for q, a in zip(self.q, self.a)]
+        self.members, self.shapes = {}, {}
+        for m in s.structure.members:
+            self.members[m.name] = member_values(s, self.q, m.name, sample_points(s, m.name))
+            dense = np.linspace(0.0, m.length, m.elements * SHAPE_POINTS_PER_ELEMENT + 1)
+            self.shapes[m.name] = member_values(s, self.q, m.name, dense)
+        self.sides = joint_side_table(s, self.q, None if self.kind != "dynamic" else self.a)
+        self.mode_displacements = {} if self.modes is None else self._mode_displacements()
+
+    def _mode_displacements(self) -> dict[str, np.ndarray]:
+        """Each mode's displacements of the shape's points, scaled so that the largest of the
+        structure is 1 (positions are linear in the coordinates, so they are exact)."""
+        s, shapes = self.system, self.modes.shapes.T  # (modes, n)
+        moved = {name: member_values(s, self.q[0] + shapes, name, v.s).position for name, v in self.shapes.items()}
+        u = {name: moved[name] - self.shapes[name].position[0] for name in moved}
+        largest = np.max([np.linalg.norm(d, axis=-1).max(axis=-1) for d in u.values()], axis=0)  # (modes,)
+        return {name: d / largest[:, None, None] for name, d in u.items()}
 
     @classmethod
-    def from_static(cls, sol: StaticSolution, wall_time: float) -> "Results":
-        """The final state of a static solution (zero velocities and accelerations)."""
-        system, q = sol.system, sol.q
+    def _one_state(cls, system: System, kind: str, load_factor: float, q, lam, statistics, modes=None) -> "Results":
+        """Results of one state at rest: a static equilibrium, or the state the modes are about."""
         zero = np.zeros((1, system.n))
         return cls(
             system,
-            "static",
-            t=np.array([1.0]),
+            kind,
+            t=np.array([load_factor]),
             q=q[None],
             v=zero,
             a=zero,
-            lam=sol.lam[None],
+            lam=lam[None],
             kinetic=np.zeros(1),
             strain=np.array([system.energies(q, np.zeros_like(q))[1]]),
-            potential=np.array([-system.external_force @ q]),
+            potential=np.array([-load_factor * system.external_force @ q]),
             constraint_residual=np.array([system.constraint_violation(q)]),
-            statistics={
-                "load_steps": len(sol.steps),
-                "newton_iterations": sol.newton_iterations,
-                "bisections": sol.bisections,
-                "perturbed_pivots": sol.perturbed_pivots,
-                "wall_time_s": wall_time,
-            },
+            statistics=statistics,
+            modes=modes,
         )
 
+    @staticmethod
+    def _static_statistics(sol: StaticSolution, wall_time: float) -> dict:
+        return {
+            "load_steps": len(sol.steps),
+            "newton_iterations": sol.newton_iterations,
+            "bisections": sol.bisections,
+            "perturbed_pivots": sol.perturbed_pivots,
+            "wall_time_s": wall_time,
+        }
+
     @classmethod
-    def from_trajectory(cls, traj: Trajectory, wall_time: float) -> "Results":
+    def from_static(cls, sol: StaticSolution, wall_time: float = float("nan")) -> "Results":
+        """The final state of a static solution (zero velocities and accelerations)."""
+        statistics = cls._static_statistics(sol, wall_time)
+        return cls._one_state(sol.system, "static", 1.0, sol.q, sol.lam, statistics)
+
+    @classmethod
+    def from_modes(cls, modes: Modes, system: System, wall_time: float = float("nan")) -> "Results":
+        """Linear modes with the state they are about: the static equilibrium modes.about (load
+        factor 1), or the undeformed reference state (load factor 0)."""
+        statistics = {"modes": len(modes.omega), "wall_time_s": wall_time}
+        if modes.about is None:
+            return cls._one_state(system, "modal", 0.0, system.q0, np.zeros(system.m), statistics, modes)
+        statistics = cls._static_statistics(modes.about, wall_time) | statistics
+        return cls._one_state(system, "modal", 1.0, modes.about.q, modes.about.lam, statistics, modes)
+
+    @classmethod
+    def from_trajectory(cls, traj: Trajectory, wall_time: float = float("nan")) -> "Results":
         """The output instants of a dynamic solution."""
         return cls(
             traj.system,
@@ -101,34 +149,37 @@ class Results:
             },
         )
 
-    def reference_position(self, member: str) -> np.ndarray:
-        """Undeformed positions (p, 2) of a member's sample points."""
+    def reference_position(self, member: str, s: np.ndarray) -> np.ndarray:
+        """Undeformed positions (p, 2) of the points at arc lengths s of a member."""
         m = self.system.structure.member(member)
-        return np.array(m.start) + np.outer(self.members[member][0].s, m.direction)
+        return np.array(m.start) + np.outer(s, m.direction)
 
     def node_coordinates(self, member: str) -> np.ndarray:
         """The coordinates of a member's mesh nodes at every instant, (k, nodes, coordinates per node)."""
-        return np.stack([member_nodes(self.system, q, member) for q in self.q])
+        return member_nodes(self.system, self.q, member)
 
 
-def _joint_side_dict(d: JointSide) -> dict:
-    return {
-        "joint": d.joint,
-        "x": d.xy[0],
-        "y": d.xy[1],
-        "method": d.method,
-        "member": d.member,
-        "end": d.end,
-        "strain": d.strain,
-        "force_strain": d.force_strain,
-        "force_axial": d.force_axial,
-        "curvature": d.curvature,
-        "moment": d.moment,
-        "force": list(d.force),
-    }
+def _joint_sides_json(table: JointSideTable, i: int) -> list[dict]:
+    return [
+        {
+            "joint": d.joint,
+            "x": d.xy[0],
+            "y": d.xy[1],
+            "method": d.method,
+            "member": d.member,
+            "end": d.end,
+            "force_strain": d.force_strain,
+            "strain": d.strain,
+            "force_axial": d.force_axial,
+            "curvature": d.curvature,
+            "moment": d.moment,
+            "force": list(d.force),
+        }  # fmt: skip
+        for d in table.at(i)
+    ]
 
 
-def write_summary(results: Results, model: Model, path: Path) -> None:
+def write_summary(results: Results, model, path: Path) -> None:
     """summary.json: the model, the analysis settings, run statistics and joint-side values per instant."""
     s = results.system
     summary = {
@@ -149,11 +200,17 @@ def write_summary(results: Results, model: Model, path: Path) -> None:
         },
         "analysis": model.analysis.settings(),
         "statistics": results.statistics,
+        "joint_strain": "force_strain is the joint strain to use (from the joint's force balance, right for "
+        "every joint method); strain is the kinematic one, from the end node's slope",
         "outputs": [
-            {"time": float(t), "joint_sides": [_joint_side_dict(side) for side in sides]}
-            for t, sides in zip(results.t, results.sides)
+            {"time": float(t), "joint_sides": _joint_sides_json(results.sides, i)} for i, t in enumerate(results.t)
         ],
     }
+    if results.modes is not None:
+        summary["modes"] = [
+            {"mode": i + 1, "frequency_hz": float(f), "omega_rad_s": float(w)}
+            for i, (f, w) in enumerate(zip(results.modes.frequency, results.modes.omega))
+        ]
     path.write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
 
 
@@ -165,57 +222,108 @@ def is_results_dir(path: Path) -> bool:
         return False
 
 
-def write_hdf5(results: Results, model: Model, path: Path) -> None:
-    """results.h5: time series of coordinates, energies, multipliers and section values."""
+def write_hdf5(results: Results, model, path: Path) -> None:
+    """results.h5: time series of coordinates, energies, multipliers and section values, compressed,
+    with units; `model` (an ancf.io.Model, or None) adds the model file's name, text and settings."""
     import h5py
 
     s = results.system
-    strings = h5py.string_dtype()
     with h5py.File(path, "w") as f:
+
+        def put(group, name, data, units=None):
+            data = np.asarray(data)
+            big = data.size > 1024
+            d = group.create_dataset(
+                name, data=data, compression="gzip" if big else None, compression_opts=1 if big else None,
+                shuffle=big, chunks=True if big else None,
+            )  # fmt: skip
+            units = units or UNITS.get(name)
+            if units is not None:
+                d.attrs["units"] = units
+            return d
+
         f.attrs.update(
             format=FORMAT,
             format_version=FORMAT_VERSION,
             ancf_version=ancf.__version__,
-            model_name=model.name,
-            model_file=str(model.path),
             analysis=results.kind,
             integration=s.integration,
             joint_method=s.structure.joint_method,
+            linear_solver=s.linear_solver().describe(),
         )
-        f.create_group("analysis").attrs.update({k: v for k, v in model.analysis.settings().items() if v is not None})
-        f.create_dataset("model_source", data=model.source, dtype=strings)
-        f.create_dataset("time", data=results.t)
+        if model is not None:
+            f.attrs.update(model_name=model.name, model_file=str(model.path))
+            f.attrs["model_source"] = model.source
+            f.create_group("analysis").attrs.update(
+                {k: v for k, v in model.analysis.settings().items() if v is not None}
+            )
+        put(f, "time", results.t)
         for name in ("q", "v", "a", "lam", "constraint_residual"):
-            f.create_dataset(name, data=getattr(results, name))
+            put(f, name, getattr(results, name))
         energy = f.create_group("energy")
         for name in ("kinetic", "strain", "potential"):
-            energy.create_dataset(name, data=getattr(results, name))
-        energy.create_dataset("total", data=results.kinetic + results.strain + results.potential)
+            put(energy, name, getattr(results, name), units="J")
+        put(energy, "total", results.kinetic + results.strain + results.potential, units="J")
         members = f.create_group("members")
         for i, m in enumerate(s.structure.members):
             g = members.create_group(m.name)
             g.attrs.update(
                 index=i, kind=m.kind, length=m.length, elements=m.elements, EA=m.EA, EI=m.EI, start=m.start, end=m.end
             )
-            series = results.members[m.name]
-            nodes = g.create_dataset("node_coordinates", data=results.node_coordinates(m.name))
-            nodes.attrs["blocks"] = [f"{name}:{size}" for name, size in m.element_type.blocks]
-            g.create_dataset("node_reference", data=member_nodes(s, s.q0, m.name))
-            g.create_dataset("s", data=series[0].s)
-            g.create_dataset("reference_position", data=results.reference_position(m.name))
+            put(g, "node_coordinates", results.node_coordinates(m.name)).attrs["blocks"] = [
+                f"{name}:{size}" for name, size in m.element_type.blocks
+            ]
+            put(g, "node_reference", member_nodes(s, s.q0, m.name))
+            values = results.members[m.name]
+            put(g, "s", values.s)
+            put(g, "reference_position", results.reference_position(m.name, values.s))
             for name in ("position", "strain", "curvature", "axial_force", "moment"):
-                g.create_dataset(name, data=np.stack([getattr(v, name) for v in series]))
+                put(g, name, getattr(values, name))
+            shape = g.create_group("shape")
+            put(shape, "s", results.shapes[m.name].s)
+            put(shape, "reference_position", results.reference_position(m.name, results.shapes[m.name].s))
+            put(shape, "position", results.shapes[m.name].position)
+            if results.modes is not None:
+                put(shape, "mode_displacement", results.mode_displacements[m.name]).attrs["scale"] = (
+                    "each mode's largest displacement of the structure is 1"
+                )
         sides = f.create_group("joint_sides")
-        first = results.sides[0]
-        sides.create_dataset("joint", data=np.array([d.joint for d in first], dtype=np.int64))
-        sides.create_dataset("xy", data=np.array([d.xy for d in first], dtype=float).reshape(-1, 2))
-        for name in ("member", "end", "method"):
-            sides.create_dataset(name, data=[getattr(d, name) for d in first], dtype=strings)
-        for name in ("strain", "force_strain", "curvature", "moment", "force_axial"):
-            sides.create_dataset(
-                name, data=np.array([[getattr(d, name) for d in x] for x in results.sides]).reshape(len(results.t), -1)
+        table = results.sides
+        put(sides, "joint", table.joint)
+        put(sides, "xy", table.xy)
+        sides.attrs.update(member=table.member, end=table.end, method=table.method)
+        for name in ("force_strain", "strain", "force_axial", "curvature", "moment", "force"):
+            put(sides, name, getattr(table, name))
+        if results.modes is not None:
+            modes = f.create_group("modes")
+            modes.attrs["about"] = "reference" if results.modes.about is None else "static"
+            put(modes, "omega", results.modes.omega)
+            put(modes, "frequency", results.modes.frequency)
+            w2 = results.modes.omega_squared
+            put(modes, "omega_squared", results.modes.omega**2 if w2 is None else w2)
+            put(modes, "shapes", results.modes.shapes.T).attrs["normalization"] = (
+                "mass-orthonormal, reduced coordinates"
             )
-        sides.create_dataset(
-            "force", data=np.array([[d.force for d in x] for x in results.sides]).reshape(len(results.t), -1, 2)
-        )
         f.create_group("statistics").attrs.update(results.statistics)
+
+
+def save(solution, path) -> Path:
+    """Write the results of an analysis run from Python (a Trajectory, a StaticSolution or Results;
+    modes as Results.from_modes(modes, system))
+    to the HDF5 file `path`, the layout of `ancf run`'s results.h5 without the model file's data.
+    The file is written beside `path` and renamed when complete: an existing file is replaced only
+    by a whole one."""
+    if isinstance(solution, Trajectory):
+        solution = Results.from_trajectory(solution)
+    elif isinstance(solution, StaticSolution):
+        solution = Results.from_static(solution)
+    elif not isinstance(solution, Results):
+        raise TypeError(f"save takes a Trajectory, a StaticSolution or Results, got {type(solution).__name__}")
+    path = Path(path)
+    partial = path.with_name(f".{path.name}.partial")
+    try:
+        write_hdf5(solution, None, partial)
+        os.replace(partial, path)
+    finally:
+        partial.unlink(missing_ok=True)
+    return path
