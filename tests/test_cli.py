@@ -1,8 +1,12 @@
 """The `ancf` command as a user runs it, in a subprocess: outputs, exit codes, messages, no-overwrite."""
 
 import json
+import os
+import shutil
 import subprocess
 import sys
+import tempfile
+import tomllib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -11,17 +15,31 @@ import numpy as np
 import pytest
 
 import ancf
+from ancf import cli, compile_cache
 from ancf.io import read_model
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLES = ROOT / "examples"
 L_FRAME = EXAMPLES / "l_frame.toml"
 STEPPED = EXAMPLES / "stepped_beam.toml"
 
 
 def ancf_cli(*args, cwd=None):
     return subprocess.run(
-        [sys.executable, "-m", "ancf.cli", *map(str, args)], capture_output=True, text=True, timeout=300, cwd=cwd
+        [sys.executable, "-m", "ancf", *map(str, args)], capture_output=True, text=True, timeout=300, cwd=cwd
     )
+
+
+def python(code: str, *args, env=None, cwd=None):
+    """Run Python code in a fresh interpreter (args in sys.argv[1:])."""
+    return subprocess.run(
+        [sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, timeout=300, env=env, cwd=cwd
+    )
+
+
+def without_compiling(stderr: str) -> list[str]:
+    """The lines of stderr but the notice that Numba is compiling (when the cache lacks a kernel)."""
+    return [line for line in stderr.splitlines() if line != cli.COMPILING]
 
 
 def edited(source: Path, tmp_path: Path, *pairs, name="model.toml") -> Path:
@@ -72,8 +90,9 @@ def test_help_explains_the_commands():
 
 def test_static_run_prints_the_joint_strains(static_run):
     out, proc = static_run
-    assert sorted(p.name for p in out.iterdir()) == ["results.h5", "shape.pvd", "summary.json", "vtk"]
+    assert sorted(p.name for p in out.iterdir()) == ["joints.pvd", "results.h5", "shape.pvd", "summary.json", "vtk"]
     assert "static analysis" in proc.stdout and "column end" in proc.stdout and "beam start" in proc.stdout
+    assert "the joint strain is the force-balance one" in proc.stdout
     assert not list(out.parent.glob(".out.*")), "temporary directories left behind"
 
 
@@ -100,15 +119,17 @@ def test_hdf5_holds_what_post_processing_gives(static_run):
     system = read_model(L_FRAME).system
     with h5py.File(out / "results.h5") as f:
         assert f.attrs["format"] == "ancf-results" and f.attrs["analysis"] == "static"
-        assert f["model_source"][()].decode() == L_FRAME.read_text()
+        assert f.attrs["model_source"] == L_FRAME.read_text()
         assert f["time"][:].tolist() == [1.0]
         q = f["q"][0]
         assert f["q"].shape == (1, system.n) and f["lam"].shape == (1, system.m)
         for m in system.structure.members:
             assert np.array_equal(f[f"members/{m.name}/node_coordinates"][0], ancf.member_nodes(system, q, m.name))
             assert np.array_equal(f[f"members/{m.name}/node_reference"][[0, -1], :2], [m.start, m.end])
-        beam = ancf.along_member(system, q, "beam")
+        beam = ancf.member_values(system, q, "beam", ancf.sample_points(system, "beam"))
+        assert np.array_equal(f["members/beam/s"][:], beam.s)
         assert np.allclose(f["members/beam/strain"][0], beam.strain, rtol=0, atol=1e-15)
+        assert f["members/beam/strain"].attrs["units"] == "1" and f["members/beam/moment"].attrs["units"] == "N m"
         assert np.allclose(f["members/beam/moment"][0], beam.moment)
         assert np.allclose(f["members/beam/position"][0], beam.position)
         assert f["members/beam"].attrs["index"] == 1
@@ -118,8 +139,23 @@ def test_hdf5_holds_what_post_processing_gives(static_run):
         work = -(f["energy/potential"][0] + system.external_force @ system.q0)
         assert f["energy/strain"][0] == pytest.approx(0.5 * work, rel=1e-3)
         sides = ancf.joint_sides(system, q)
-        assert [m.decode() for m in f["joint_sides/member"]] == [s.member for s in sides]
+        assert list(f["joint_sides"].attrs["member"]) == [s.member for s in sides]
         assert np.allclose(f["joint_sides/force_strain"][0], [s.force_strain for s in sides])
+
+
+def read_vtp(path: Path):
+    """A .vtp file read by VTK's own XML reader (what ParaView uses)."""
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+    from vtkmodules.vtkIOXML import vtkXMLPolyDataReader
+
+    reader = vtkXMLPolyDataReader()
+    reader.SetFileName(str(path))
+    reader.Update()
+    assert reader.GetErrorCode() == 0, path
+    data = reader.GetOutput()
+    arrays = data.GetPointData()
+    point_data = {arrays.GetArrayName(i): vtk_to_numpy(arrays.GetArray(i)) for i in range(arrays.GetNumberOfArrays())}
+    return data, vtk_to_numpy(data.GetPoints().GetData()), point_data
 
 
 def test_vtk_collection_and_files_parse(static_run):
@@ -127,21 +163,24 @@ def test_vtk_collection_and_files_parse(static_run):
     collection = ET.parse(out / "shape.pvd").getroot()
     datasets = collection.findall("Collection/DataSet")
     assert [float(d.get("timestep")) for d in datasets] == [1.0]
-    piece = ET.parse(out / datasets[0].get("file")).getroot().find("PolyData/Piece")
-
-    def array(parent, name):
-        node = next(a for a in piece.find(parent) if a.get("Name") == name)
-        return np.array(node.text.split(), dtype=float).reshape(-1, int(node.get("NumberOfComponents")))
-
+    data, points, point_data = read_vtp(out / datasets[0].get("file"))
     with h5py.File(out / "results.h5") as f:
         members = ("column", "beam")
-        strain = np.concatenate([f[f"members/{m}/strain"][0] for m in members])
-        reference = np.vstack([f[f"members/{m}/reference_position"][:] for m in members])
-    assert int(piece.get("NumberOfPoints")) == len(strain) and int(piece.get("NumberOfLines")) == 2
-    assert np.allclose(array("PointData", "strain")[:, 0], strain, rtol=1e-9, atol=0)
-    points, displacement = array("Points", "Points"), array("PointData", "displacement")
-    assert np.allclose(points - displacement, np.column_stack([reference, np.zeros(len(reference))]), atol=1e-12)
-    assert array("Lines", "offsets")[:, 0].tolist() == [len(strain) / 2, len(strain)]
+        sampled = [f[f"members/{m}"] for m in members]  # the sample points, where the strain means something
+        position = np.vstack([g["position"][0] for g in sampled])
+        reference = np.vstack([g["reference_position"][:] for g in sampled])
+        strain = np.concatenate([g["strain"][0] for g in sampled])
+        sides_force_strain = f["joint_sides/force_strain"][0]
+    assert data.GetNumberOfPoints() == len(position) and data.GetNumberOfLines() == 2
+    np.testing.assert_array_equal(points[:, :2], position)
+    np.testing.assert_allclose(points[:, :2] - point_data["displacement"][:, :2], reference, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(point_data["strain"], strain)
+    assert {"axial_force", "curvature", "moment"} <= point_data.keys()
+    joints = ET.parse(out / "joints.pvd").getroot().findall("Collection/DataSet")
+    joint_data, joint_points, joint_values = read_vtp(out / joints[0].get("file"))
+    assert joint_data.GetNumberOfPoints() == 2  # the two member ends at the corner
+    np.testing.assert_allclose(joint_points[:, :2], [[0.0, 0.8], [0.0, 0.8]], atol=1e-3)
+    np.testing.assert_array_equal(joint_values["force_strain"], sides_force_strain)
 
 
 def test_dynamic_run_shortened_with_t_end(tmp_path):
@@ -223,9 +262,10 @@ def test_a_failed_run_leaves_the_earlier_results_as_they_were(tmp_path):
     first = ancf_cli("run", STEPPED, "--out", out, "--t-end", "0.03", "-q")
     assert first.returncode == 0, first.stderr
     before = snapshot(out)
-    assert len(list((out / "vtk").iterdir())) == 1
+    assert sorted(p.name for p in (out / "vtk").iterdir()) == ["joints_0000.vtp", "shape_0000.vtp"]
     failed = ancf_cli("run", failing_model(tmp_path), "--out", out)
     assert_clean_error(failed, 1, "ancf: solver failed: statics: the load step", "load_steps")
+    assert failed.stderr.strip().endswith(f"No results were written; the earlier {out} is left as it was")
     assert snapshot(out) == before
     bad = edited(L_FRAME, tmp_path, ("kind = ", "knd = "), name="bad.toml")
     assert_clean_error(ancf_cli("run", bad, "--out", out), 2, "supports[0].knd")
@@ -255,9 +295,369 @@ def test_plot_makes_png_figures(static_run, tmp_path):
         assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_animate_writes_a_gif_of_the_loading_and_refuses_other_suffixes(static_run, tmp_path):
+    out, _ = static_run
+    gif = tmp_path / "movies" / "shape.gif"
+    proc = ancf_cli("animate", out / "results.h5", "--out", gif, "--scale", "1000", "--fps", "5")
+    assert proc.returncode == 0, proc.stderr
+    assert gif.read_bytes()[:6] == b"GIF89a"
+    assert f"wrote {gif}" in proc.stdout
+    proc = ancf_cli("animate", out / "results.h5", "--out", tmp_path / "shape.avi")
+    assert_clean_error(proc, 2, "shape.avi", ".gif or .mp4")
+    proc = ancf_cli("animate", out / "results.h5", "--out", tmp_path / "shape.gif", "--fps", "0")
+    assert_clean_error(proc, 2, "--fps")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["movies"]
+
+
+def test_a_modal_run_prints_and_writes_the_frequencies(tmp_path):
+    model = edited(L_FRAME, tmp_path, ('type = "static"', 'type = "modal"\nmodes = 3\nabout = "static"'))
+    proc = ancf_cli("run", model, "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    hz = [m["frequency_hz"] for m in summary["modes"]]
+    assert len(hz) == 3 and hz == sorted(hz) and hz[0] > 0
+    for k, f in enumerate(hz, start=1):
+        assert f"mode {k:2d}  {f:12.6g} Hz" in proc.stdout
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        assert f["modes"].attrs["about"] == "static"
+        np.testing.assert_allclose(f["modes"]["frequency"][:], hz, rtol=1e-12)
+    assert (tmp_path / "out" / "modes.pvd").exists()
+
+
 def test_console_script():
     script = Path(sys.executable).with_name("ancf")
     if not script.exists():
         pytest.skip("the ancf console script is not installed next to this Python")
     proc = subprocess.run([script, "--version"], capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stdout.strip() == f"ancf {ancf.__version__}"
+
+
+# What a new user meets: `python -m ancf`, a quick --help, a closed pipe, a failed run, compiling.
+
+
+def test_python_dash_m_ancf_is_the_command():
+    version = ancf_cli("--version")
+    assert version.returncode == 0 and version.stdout.strip() == f"ancf {ancf.__version__}"
+    usage = ancf_cli()
+    assert usage.returncode == 2 and usage.stderr.startswith("usage: ancf ")
+
+
+HEAVY = ("numba", "scipy", "numpy", "h5py", "matplotlib")
+
+
+def test_help_and_version_import_neither_numba_nor_scipy():
+    code = f"""
+import sys
+from ancf import cli
+for argv in (["--help"], ["run", "--help"], ["warm-up", "--help"], ["--version"]):
+    try:
+        cli.main(argv)
+    except SystemExit as exit:
+        assert exit.code == 0, (argv, exit.code)
+print("loaded:", [m for m in {HEAVY!r} if m in sys.modules])
+"""
+    proc = python(code)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "loaded: []"
+
+
+def test_the_console_scripts_help_imports_no_numba():
+    script = Path(sys.executable).with_name("ancf")
+    if not script.exists():
+        pytest.skip("the ancf console script is not installed next to this Python")
+    env = dict(os.environ, PYTHONPROFILEIMPORTTIME="1")
+    proc = subprocess.run([script, "--help"], capture_output=True, text=True, timeout=60, env=env)
+    assert proc.returncode == 0 and "usage: ancf" in proc.stdout
+    imported = [line.rsplit("|", 1)[-1].strip() for line in proc.stderr.splitlines() if line.startswith("import time:")]
+    assert "ancf.cli" in imported
+    assert [m for m in imported if m.split(".")[0] in HEAVY] == []
+
+
+def test_a_closed_pipe_ends_ancf_run_quietly(tmp_path):
+    """(argparse's --help already ignores a closed pipe.)"""
+    args = ["run", L_FRAME, "--out", tmp_path / "out"]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ancf", *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+    proc.stdout.close()  # the reader has gone before ancf prints (`ancf run ... | true`, `| head -1` of more)
+    try:
+        stderr = proc.stderr.read()
+        code = proc.wait(timeout=300)
+    finally:
+        proc.kill()
+    assert without_compiling(stderr) == [], stderr  # no BrokenPipeError, no traceback
+    assert code == 141  # as for SIGPIPE
+    # the results are written before the summary is printed
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["format"] == "ancf-results"
+
+
+def test_ancf_run_piped_into_head(tmp_path):
+    if shutil.which("bash") is None or shutil.which("head") is None:
+        pytest.skip("needs bash and head")
+    command = f"set -o pipefail; '{sys.executable}' -m ancf run '{L_FRAME}' --out '{tmp_path / 'out'}' | head -1"
+    proc = subprocess.run(["bash", "-c", command], capture_output=True, text=True, timeout=300)
+    assert proc.stdout.startswith("L-frame under a tip load: static analysis, ")
+    assert len(proc.stdout.splitlines()) == 1
+    assert without_compiling(proc.stderr) == [], proc.stderr
+    assert proc.returncode in (0, 141)
+
+
+def failing_dynamic_model(tmp_path, output_times="[0.6, 2.5]"):
+    """The stepped beam with a Newton that cannot converge: it fails at t = 0 after 30 halvings."""
+    return edited(
+        STEPPED,
+        tmp_path,
+        ("rho_inf = 0.8", "rho_inf = 0.8\nmax_iterations = 1\nnewton_rtol = 1e-300\nnewton_xtol = 1e-300"),
+        ("output_times = [0.6, 2.5]", f"output_times = {output_times}"),
+        name="failing_dynamic.toml",
+    )
+
+
+@pytest.mark.parametrize("output_times, kept", [("[0.6, 2.5]", 0), ("[0.0, 0.6, 2.5]", 1)])
+def test_a_failed_dynamic_solve_says_what_err_trajectory_keeps(tmp_path, output_times, kept):
+    model = read_model(failing_dynamic_model(tmp_path, output_times))
+    a = model.analysis
+    with pytest.raises(ancf.SolverError) as info:
+        ancf.solve_dynamic(model.system, a.t_end, a.step, a.integrator, a.newton, output_times=a.output_times)
+    message = str(info.value)
+    assert message.startswith("dynamics: Newton failed at t = 0 s") and "up to t =" not in message
+    assert len(info.value.trajectory.t) == kept
+    assert message.endswith(f"Output instants kept in err.trajectory: {kept}.")
+
+
+def test_a_failed_run_says_that_it_wrote_nothing(tmp_path):
+    model, out = failing_dynamic_model(tmp_path), tmp_path / "results"
+    proc = ancf_cli("run", model, "--out", out)
+    assert_clean_error(
+        proc,
+        1,
+        "ancf: solver failed: dynamics: Newton failed at t = 0 s",
+        f"No results were written; {out} was not created",
+    )
+    assert "kept" not in proc.stderr and "err.trajectory" not in proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["failing_dynamic.toml"]
+    assert ancf_cli("run", STEPPED, "--out", out, "--t-end", "0.02", "-q").returncode == 0
+    before = snapshot(out)
+    proc = ancf_cli("run", model, "--out", out)
+    assert_clean_error(proc, 1, f"No results were written; the earlier {out} is left as it was")
+    assert snapshot(out) == before
+
+
+def test_the_run_reports_compiling_apart_from_the_analysis(static_run, tmp_path):
+    """Whether the cache had the kernels or not, the first run says so consistently; the next run of
+    the same kind of model finds them cached."""
+    out, first = static_run
+    compiled = json.loads((out / "summary.json").read_text())["statistics"]["compile_time_s"]
+    assert (cli.COMPILING in first.stderr) == (compiled > 0) == ("compiling the kernels first: " in first.stdout)
+    again = ancf_cli("run", L_FRAME, "--out", tmp_path / "again")
+    assert again.returncode == 0 and again.stderr == ""
+    statistics = json.loads((tmp_path / "again" / "summary.json").read_text())["statistics"]
+    assert statistics["compile_time_s"] == 0.0 and "compiling the kernels" not in again.stdout
+    assert 0.0 < statistics["wall_time_s"] < 5.0
+
+
+COMPILING_RUN = """
+import sys
+import numpy as np
+from numba import njit
+import ancf.compile_cache
+import ancf.solvers.static
+from ancf import cli
+
+@njit  # not cached: compiled in this process, once for each signature
+def fresh(a, b):
+    return np.linalg.solve(a, b)
+
+warm_up, solve_static, calls = ancf.compile_cache.warm_up, ancf.solvers.static.solve_static, []
+
+def warm_up_compiling(*args, **kwargs):
+    fresh(np.eye(2), np.ones(2))
+    return warm_up(*args, **kwargs)
+
+def solve_static_compiling(*args, **kwargs):
+    calls.append(args)
+    if len(calls) == 2:  # the analysis, after the warm-up's: what a warm-up missed is compiled there
+        fresh(np.eye(2, dtype=np.complex128), np.ones(2, dtype=np.complex128))
+    return solve_static(*args, **kwargs)
+
+ancf.compile_cache.warm_up, ancf.solvers.static.solve_static = warm_up_compiling, solve_static_compiling
+sys.exit(cli.main(sys.argv[1:]))
+"""
+
+
+def test_compiling_is_announced_once_and_timed_apart_from_the_analysis(tmp_path):
+    out = tmp_path / "out"
+    proc = python(COMPILING_RUN, "run", L_FRAME, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.splitlines() == [cli.COMPILING]  # at the first compilation, once
+    statistics = json.loads((out / "summary.json").read_text())["statistics"]
+    # the two compilations take a second or more; the analysis of the L-frame milliseconds
+    assert statistics["compile_time_s"] > 1.0
+    assert statistics["wall_time_s"] < 0.5
+    assert f"compiling the kernels first: {statistics['compile_time_s']:.3g} s (not in the time above" in proc.stdout
+    quiet = python(COMPILING_RUN, "run", L_FRAME, "--out", out, "-q")
+    assert quiet.returncode == 0 and quiet.stdout == quiet.stderr == ""
+
+
+COVERAGE = """
+import sys
+from numba.core.dispatcher import Dispatcher
+from ancf.compile_cache import warm_up
+from ancf.io import read_model
+from ancf.solvers.generalized_alpha import solve_dynamic
+from ancf.solvers.static import solve_static
+
+def specializations():
+    return {
+        (name, key): len(value.overloads)
+        for name, module in list(sys.modules.items()) if name.startswith("ancf")
+        for key, value in vars(module).items() if isinstance(value, Dispatcher)
+    }
+
+model = read_model(sys.argv[1])
+s, a = model.system, model.analysis
+dynamic = a.kind == "dynamic"
+integrator, step = (a.integrator, a.step) if dynamic else (None, 0.01)
+assert warm_up(s.structure, s.integration, a.kind, a.newton, integrator, step)
+before = specializations()
+if dynamic:
+    a = a.until(3 * a.step)
+    for progress in (None, lambda t: None):  # `ancf run` shows progress in a terminal, not in a pipe
+        solve_dynamic(s, a.t_end, a.step, a.integrator, a.newton, a.output_times, progress=progress)
+else:
+    solve_static(s, a.load_steps, a.newton)
+print("specialized during the analysis:", {k: n for k, n in specializations().items() if n != before.get(k, 0)})
+"""
+
+
+@pytest.mark.parametrize("example", ["stepped_beam", "folded_beam", "l_frame", "braced_frame"])
+def test_the_warm_up_of_a_run_has_every_kernel_its_analysis_calls(example):
+    """In a fresh process the warm-up of `ancf run` loads (or compiles) every specialization of the
+    compiled functions that the analysis then calls: none is added during the analysis."""
+    proc = python(COVERAGE, EXAMPLES / f"{example}.toml")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1] == "specialized during the analysis: {}"
+
+
+@pytest.mark.parametrize("description, structure, kind", compile_cache.COMMON, ids=[c[0] for c in compile_cache.COMMON])
+def test_the_warm_up_structures_are_what_they_say(description, structure, kind):
+    s = structure()
+    system = ancf.System(s)
+    if kind == "static":  # (the chain of the dynamic one swings about its pin)
+        system.check_supported()
+    solver = "sparse" if "(sparse solver)" in description else "banded"
+    assert system.linear_solver().describe().startswith(solver)
+    assert {m.kind for m in s.members} == ({"beam", "bar"} if "bars" in description else {"beam"})
+    assert description.endswith(f"{kind}s")
+
+
+def test_ancf_warm_up_compiles_and_then_finds_the_kernels_cached():
+    first = ancf_cli("warm-up")
+    assert first.returncode == 0, first.stderr
+    for description, _, _ in compile_cache.COMMON:
+        assert f"  {description}: " in first.stdout
+    last = first.stdout.splitlines()[-1]
+    assert last.startswith(("ancf warm-up: compiled the kernels in ", "ancf warm-up: the kernels were cached already"))
+    assert (cli.COMPILING in first.stderr) == last.startswith("ancf warm-up: compiled")
+    again = ancf_cli("warm-up")
+    assert again.returncode == 0 and again.stderr == ""
+    assert again.stdout.splitlines()[-1].startswith("ancf warm-up: the kernels were cached already")
+
+
+def test_make_warms_the_cache_at_set_up():
+    if shutil.which("make") is None:
+        pytest.skip("needs make")
+    proc = subprocess.run(["make", "-n", "-B", ".venv/.installed"], cwd=ROOT, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.splitlines()
+    install = next(i for i, line in enumerate(lines) if "pip install" in line and "-e" in line)
+    warm_up = next(i for i, line in enumerate(lines) if line.endswith("ancf warm-up"))
+    stamp = next(i for i, line in enumerate(lines) if line.startswith("touch"))
+    assert install < warm_up < stamp
+
+
+def test_the_cache_dir_is_left_alone_when_set_or_writable(tmp_path):
+    env = {"NUMBA_CACHE_DIR": "/somewhere"}
+    assert compile_cache.configure_cache_dir(read_only_package(tmp_path), env) is None
+    assert env == {"NUMBA_CACHE_DIR": "/somewhere"}
+    (tmp_path / "writable").mkdir()
+    env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert compile_cache.configure_cache_dir(tmp_path / "writable", env) is None
+    assert "NUMBA_CACHE_DIR" not in env  # Numba's default: next to the sources
+
+
+def read_only_package(tmp_path) -> Path:
+    """A package directory in which nothing can be cached, for root too: its __pycache__ is a file."""
+    package = tmp_path / "site" / "pkg"
+    package.mkdir(parents=True, exist_ok=True)
+    (package / "__pycache__").write_text("")
+    return package
+
+
+def test_a_read_only_install_caches_in_the_user_cache_dir(tmp_path, monkeypatch):
+    package = read_only_package(tmp_path)
+    env = {"XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    assert compile_cache.configure_cache_dir(package, env) is None
+    assert env["NUMBA_CACHE_DIR"] == str(tmp_path / "xdg" / "ancf")
+    monkeypatch.setenv("HOME", str(tmp_path / "home"))
+    for env in ({}, {"XDG_CACHE_HOME": "relative/paths/are/ignored"}):
+        assert compile_cache.configure_cache_dir(package, env) is None
+        assert env["NUMBA_CACHE_DIR"] == str(tmp_path / "home" / ".cache" / "ancf")
+
+
+def test_with_nothing_writable_the_kernels_are_compiled_every_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(compile_cache, "NOTICE", None)
+    package = read_only_package(tmp_path)
+    (tmp_path / "a_file").write_text("")
+    env = {"XDG_CACHE_HOME": str(tmp_path / "a_file" / "cache")}  # cannot be created
+    notice = compile_cache.configure_cache_dir(package, env)
+    assert notice == compile_cache.NOTICE and "they are compiled on every run" in notice
+    assert str(package / "__pycache__") in notice and str(tmp_path / "a_file" / "cache" / "ancf") in notice
+    temporary = Path(env["NUMBA_CACHE_DIR"])
+    assert temporary.is_dir() and temporary.parent == Path(tempfile.gettempdir())
+    shutil.rmtree(temporary)
+    # the command says so when it compiles, in one line; -q: nothing
+    assert cli._compiling(quiet=True) is None
+    cli._compiling(quiet=False)()
+    assert capsys.readouterr().err.splitlines() == [f"ancf: {notice}; compiling them now (up to a minute or so) ..."]
+
+
+IMPORT_REPORT = """
+import os
+import ancf
+from ancf.system import energies  # a cached kernel: Numba sets up its cache when it is defined
+print(ancf.__file__)
+print(os.environ.get("NUMBA_CACHE_DIR"))
+print(energies._cache._cache_path)
+print(ancf.compile_cache.NOTICE)
+"""
+
+
+@pytest.mark.parametrize("user_cache", ["writable", "not writable"])
+def test_a_read_only_install_imports_and_caches_where_it_can(tmp_path, user_cache):
+    site = tmp_path / "site"
+    shutil.copytree(ROOT / "src" / "ancf", site / "ancf", ignore=shutil.ignore_patterns("__pycache__"))
+    for package in [site / "ancf", *(p for p in (site / "ancf").rglob("*") if p.is_dir())]:
+        (package / "__pycache__").write_text("")  # nothing can be written next to the sources
+    (tmp_path / "a_file").write_text("")
+    xdg = tmp_path / "xdg" if user_cache == "writable" else tmp_path / "a_file" / "cache"
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(PYTHONPATH=str(site), XDG_CACHE_HOME=str(xdg), PYTHONDONTWRITEBYTECODE="1")
+    proc = python(IMPORT_REPORT, env=env, cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    file, cache_dir, kernel_cache, notice = proc.stdout.splitlines()
+    assert Path(file) == site / "ancf" / "__init__.py"
+    assert kernel_cache.startswith(cache_dir)
+    if user_cache == "writable":
+        assert cache_dir == str(xdg / "ancf") and notice == "None"
+    else:
+        assert Path(cache_dir).parent == Path(tempfile.gettempdir()) and "compiled on every run" in notice
+        assert not Path(cache_dir).exists()  # removed at exit
+
+
+def test_the_licence_is_an_spdx_expression():
+    pyproject = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    project = pyproject["project"]
+    assert project["license"] == "BSD-3-Clause" and project["license-files"] == ["LICENSE"]
+    assert (ROOT / "LICENSE").read_text().startswith("BSD 3-Clause License")
+    assert "setuptools>=77" in pyproject["build-system"]["requires"]  # the first to read these fields

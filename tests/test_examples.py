@@ -32,7 +32,11 @@ def test_there_are_examples():
 def test_every_example_runs_and_reports_every_joint_side(path, tmp_path):
     model = read_model(path)
     summary = run(path, tmp_path / "out")
-    expected = [1.0] if model.analysis.kind == "static" else list(model.analysis.output_times)
+    kind = model.analysis.kind
+    if kind == "dynamic":
+        expected = list(model.analysis.output_times)
+    else:  # the load factor of the state: 1 for an equilibrium, 0 for the reference state
+        expected = [0.0] if kind == "modal" and model.analysis.about == "reference" else [1.0]
     assert [o["time"] for o in summary["outputs"]] == pytest.approx(expected, abs=1e-12)
     ends = [(model.structure.members[e.member].name, e.at_start) for j in model.system.cmap.joints for e in j.ends]
     for output in summary["outputs"]:
@@ -82,3 +86,56 @@ def test_l_frame_tip_displacement_is_that_of_linear_frame_theory(tmp_path):
     exact = np.array([displacement(theory, loads, tip, d) for d in ((1, 0), (0, 1))])
     assert np.abs(exact).min() > 0.05 * np.abs(exact).max()  # both components matter
     assert np.abs(u - exact).max() < 2e-3 * np.abs(exact).max()
+
+
+def test_stepped_beam_strain_output_is_where_the_element_sees_it(tmp_path):
+    """results.h5 gives the axial strain at the element ends and midpoints (the Lobatto rule's
+    points), where it is the strain the element's energy sees. In between, the cubic's interpolated
+    strain is polluted by bending (member BC at 2.5 s: up to 20 times the largest sampled value):
+    the output must not carry those points."""
+    import ancf
+
+    path = next(p for p in EXAMPLES if p.stem == "stepped_beam")
+    model = read_model(path)
+    run(path, tmp_path / "out")
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        g = f["members/BC"]
+        member = model.structure.member("BC")
+        element = member.length / member.elements
+        assert np.allclose(g["s"][:], np.arange(2 * member.elements + 1) * element / 2)  # ends and midpoints
+        sampled = np.abs(g["strain"][-1]).max()
+        q = f["q"][-1]
+    between = ancf.along_member(model.system, q, "BC", points_per_element=16)
+    assert np.abs(between.strain).max() > 10 * sampled  # the pollution the output leaves out
+
+
+def portal_frequencies(method: str, elements: int, tmp_path: Path) -> np.ndarray:
+    """The example's six lowest frequencies with another joint method or mesh (from its text)."""
+    path = next(p for p in EXAMPLES if p.stem == "portal_modes")
+    text = path.read_text().replace('joint_method = "constraint"', f'joint_method = "{method}"')
+    variant = tmp_path / f"portal_{method}_{elements}.toml"
+    variant.write_text(text.replace("elements = 8", f"elements = {elements}"))
+    summary = run(variant, tmp_path / variant.stem)
+    return np.array([m["frequency_hz"] for m in summary["modes"]])
+
+
+def test_portal_frame_modes_agree_with_method_t_and_converge(tmp_path):
+    path = next(p for p in EXAMPLES if p.stem == "portal_modes")
+    summary = run(path, tmp_path / "out")
+    frequencies = np.array([m["frequency_hz"] for m in summary["modes"]])
+    assert [m["mode"] for m in summary["modes"]] == [1, 2, 3, 4, 5, 6]
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        np.testing.assert_array_equal(f["modes/frequency"][:], frequencies)
+        assert f.attrs["analysis"] == "modal" and f["modes"].attrs["about"] == "reference"
+        u = np.concatenate([f[f"members/{m}/shape/mode_displacement"][:] for m in f["members"]], axis=1)
+        np.testing.assert_allclose(np.linalg.norm(u, axis=-1).max(axis=1), 1.0, rtol=1e-12)
+    assert len(list((tmp_path / "out" / "vtk").glob("modes_*.vtp"))) == 6
+    converged = portal_frequencies("constraint", 32, tmp_path)
+    method_t = portal_frequencies("transformation", 8, tmp_path)
+    method_t_fine = portal_frequencies("transformation", 32, tmp_path)
+    # 8 elements per member are within 0.1 % of 32, with either method
+    assert np.abs(frequencies / converged - 1).max() < 1e-3
+    assert np.abs(method_t / converged - 1).max() < 1e-3
+    # method T ties the slope lengths at the joints: it is stiffer, and converges from above
+    assert np.all(method_t >= frequencies * (1 - 1e-9))
+    assert np.all(np.abs(method_t_fine - converged) <= np.abs(method_t - converged))

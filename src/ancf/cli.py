@@ -1,9 +1,15 @@
 """The `ancf` command: run the analysis of a model file, and plot its results.
 
-Exit codes: 0 success; 1 the solver failed; 2 bad model file, bad usage or unusable paths.
+Exit codes: 0 success; 1 the solver failed; 2 bad model file, bad usage or unusable paths; 141
+the output was closed early (`ancf run ... | head -1`: nothing more is printed, as for SIGPIPE).
+
+The imports at the top are light (no Numba, SciPy or NumPy: `ancf --help` and `ancf --version` are
+quick); each command imports what it needs.
 """
 
 import argparse
+import os
+import re
 import shutil
 import sys
 import time
@@ -11,7 +17,7 @@ import uuid
 from dataclasses import replace
 from pathlib import Path
 
-import ancf
+from ancf import __version__
 from ancf.errors import ModelError, SolverError
 
 DESCRIPTION = """\
@@ -23,18 +29,38 @@ examples:
   ancf run examples/stepped_beam.toml --out results/stepped
   ancf run examples/folded_beam.toml --out results/folded --t-end 0.1
   ancf plot results/stepped/results.h5 --out results/stepped/figures
+  ancf animate results/stepped/results.h5 --out results/stepped/shape.gif
   ancf paper --out results/paper --quick
 
-exit codes: 0 success, 1 the solver failed, 2 bad model file or usage"""
+exit codes: 0 success, 1 the solver failed, 2 bad model file or usage
+
+The first run compiles the kernels (up to a minute or so; 'ancf warm-up' does it ahead); later
+runs load them from Numba's cache."""
 
 RUN_HELP = """\
-Run the analysis of MODEL (static or dynamic, as its [analysis] table says) and write to DIR:
-  results.h5    time series of coordinates, energies, multipliers, strain, curvature, axial
-                force and moment along every member and at every joint side (HDF5)
-  summary.json  joint-side strains (kinematic and force-balance) at each output instant,
-                and the run's statistics
-  shape.pvd     VTK collection of vtk/shape_NNNN.vtp, one per output instant (open in ParaView)
-DIR is replaced only when the run has succeeded; until then an earlier DIR stays as it was."""
+Run the analysis of MODEL (static, dynamic or modal, as its [analysis] table says) and write to DIR:
+  results.h5    coordinates, energies, multipliers; strain, curvature, axial force and moment
+                along every member at its sample points; every joint side; the modes (HDF5)
+  summary.json  joint-side strains (force balance: the joint strain; kinematic: the element's
+                own) at each output instant, the frequencies, and the run's statistics
+  shape.pvd     VTK collection of vtk/shape_NNNN.vtp, one per output instant (open in ParaView);
+                joints.pvd the joint sides' values, modes.pvd the mode shapes
+DIR is replaced only when the run has succeeded; until then an earlier DIR stays as it was, and
+a failed run writes nothing.
+
+The first run of a kind of model (element types, banded or sparse solver, statics or dynamics)
+compiles the kernels first, up to a minute or so, and says so; the time reported for the
+analysis leaves that out (summary.json: statistics.wall_time_s the analysis, compile_time_s the
+compiling)."""
+
+WARM_UP_HELP = """\
+Compile the kernels of the kinds of model a new user meets (beams in a chain, frames of beams, and
+of beams and bars; statics and dynamics; the banded and the sparse solver) and store them in
+Numba's cache, so that the first 'ancf run' does not spend a minute compiling. 'make' runs this
+once at set-up. Where the cache is: next to ancf's sources, or, if that is not writable and
+NUMBA_CACHE_DIR is not set, in $XDG_CACHE_HOME/ancf (~/.cache/ancf)."""
+
+COMPILING = "ancf: compiling the kernels for this kind of model (first run only; up to a minute or so) ..."
 
 
 MAX_PRINTED_INSTANTS = 5
@@ -75,37 +101,98 @@ def _replace_dir(new: Path, out: Path) -> None:
     shutil.rmtree(old)
 
 
-def _solve(model, quiet: bool):
-    """Run the model's analysis; Results at its output instants."""
-    from ancf.io.results import Results
+def _compiling(quiet: bool):
+    """The callback of a CompileWatch: say, in one line, that Numba is compiling (and why every run, if so)."""
+    if quiet:
+        return None
 
-    system, analysis, start = model.system, model.analysis, time.perf_counter()
-    if analysis.kind == "static":
-        sol = ancf.solve_static(system, load_steps=analysis.load_steps, newton=analysis.newton)
-        return Results.from_static(sol, time.perf_counter() - start)
+    def notice():
+        from ancf import compile_cache
+
+        if compile_cache.NOTICE:  # no cache to keep them in
+            print(f"ancf: {compile_cache.NOTICE}; compiling them now (up to a minute or so) ...", file=sys.stderr)
+        else:
+            print(COMPILING, file=sys.stderr, flush=True)
+
+    return notice
+
+
+def _solve(model, quiet: bool, watch):
+    """Run the model's analysis; Results at its output instants.
+
+    The kernels are compiled (or loaded from the cache) first, by a warm-up on the same structure
+    (ancf.compile_cache.warm_up), so that the time of the analysis leaves compiling out; what
+    Numba still compiles during the analysis is taken off its time too."""
+    from ancf.compile_cache import warm_up
+    from ancf.io.results import Results
+    from ancf.solvers.generalized_alpha import solve_dynamic
+    from ancf.solvers.static import solve_static
+
+    system, analysis = model.system, model.analysis
+    dynamic = analysis.kind == "dynamic"
+    if analysis.kind == "modal":
+        if analysis.about == "static":
+            warm_up(system.structure, system.integration, "static", newton=analysis.static.newton)
+        return _modes(system, analysis, watch)
+    warm_up(
+        system.structure,
+        system.integration,
+        analysis.kind,
+        newton=analysis.newton,
+        integrator=analysis.integrator if dynamic else None,
+        step=analysis.step if dynamic else 0.01,
+    )
+    compiled, start = watch.seconds, time.perf_counter()
+
+    def solve_time():
+        return time.perf_counter() - start - watch.compiled_since(compiled)
+
+    if not dynamic:
+        sol = solve_static(system, load_steps=analysis.load_steps, newton=analysis.newton)
+        return Results.from_static(sol, solve_time())
     report = None
     if not quiet and sys.stderr.isatty():
 
         def report(t):
             print(f"\r  t = {t:.4g} s of {analysis.t_end:g} s", end="", file=sys.stderr, flush=True)
 
-    traj = ancf.solve_dynamic(
-        system,
-        analysis.t_end,
-        analysis.step,
-        integrator=analysis.integrator,
-        newton=analysis.newton,
-        output_times=analysis.output_times,
-        progress=report,
-    )
-    if report is not None:
-        print(file=sys.stderr)
-    return Results.from_trajectory(traj, time.perf_counter() - start)
+    try:
+        traj = solve_dynamic(
+            system,
+            analysis.t_end,
+            analysis.step,
+            integrator=analysis.integrator,
+            newton=analysis.newton,
+            output_times=analysis.output_times,
+            progress=report,
+        )
+    finally:
+        if report is not None:
+            print(file=sys.stderr)
+    return Results.from_trajectory(traj, solve_time())
+
+
+def _modes(system, analysis, watch):
+    """The modal analysis: the lowest modes about the reference state or the static equilibrium."""
+    from ancf.io.results import Results
+    from ancf.solvers.modal import linear_modes
+    from ancf.solvers.static import solve_static
+
+    compiled, start = watch.seconds, time.perf_counter()
+    about = None
+    if analysis.about == "static":
+        about = solve_static(system, load_steps=analysis.static.load_steps, newton=analysis.static.newton)
+    modes = linear_modes(system, analysis.modes, about=about)
+    return Results.from_modes(modes, system, time.perf_counter() - start - watch.compiled_since(compiled))
 
 
 def _statistics(results) -> str:
     st = results.statistics
-    if results.kind == "static":
+    if results.kind == "modal":
+        work = f"{st['modes']} modes"
+        if "load_steps" in st:
+            work += f" about the equilibrium after {st['load_steps']} load steps"
+    elif results.kind == "static":
         work = f"{st['load_steps']} load steps, {st['newton_iterations']} Newton iterations"
     else:
         work = (
@@ -115,24 +202,59 @@ def _statistics(results) -> str:
 
 
 def _print_summary(model, results, out: Path) -> None:
-    """Statistics and the joint strains, at the output instants or, if there are many, at the last one."""
+    """Statistics, the frequencies of a modal analysis and the joint strains, at the output instants
+    or, if there are many, at the last one."""
     print(f"{model.name}: {_statistics(results)}")
+    compile_time = results.statistics.get("compile_time_s", 0.0)
+    if compile_time > 0.0:
+        from ancf import compile_cache
+
+        kept = "not cached: no writable cache directory" if compile_cache.NOTICE else "cached for later runs"
+        print(f"  compiling the kernels first: {compile_time:.3g} s (not in the time above; {kept})")
     solver = model.system.linear_solver()
     print(f"  linear solver: {solver.describe()} ({solver.reason})")
+    if results.modes is not None:
+        about = "the reference state" if results.modes.about is None else "the static equilibrium"
+        print(f"modes about {about}:")
+        for k, (f, w) in enumerate(zip(results.modes.frequency, results.modes.omega), start=1):
+            print(f"  mode {k:2d}  {f:12.6g} Hz  {w:12.6g} rad/s")
     shown = range(len(results.t)) if len(results.t) <= MAX_PRINTED_INSTANTS else [len(results.t) - 1]
+    any_sides = False
     for i in shown:
-        t, sides = results.t[i], results.sides[i]
-        when = f"load factor {t:g}" if results.kind == "static" else f"t = {t:g} s"
+        t, sides = results.t[i], results.sides.at(i)
+        when = f"t = {t:g} s" if results.kind == "dynamic" else f"load factor {t:g}"
         if sides:
+            any_sides = True
             print(f"{when}, joint strains:\n  {'':<38s} {'kinematic':>13s}  {'force balance':>13s}")
         for d in sides:
             where = f"joint {d.joint} ({d.xy[0]:g}, {d.xy[1]:g}) {d.member} {d.end}"
             print(f"  {where:<38s} {d.strain:13.5e}  {d.force_strain:13.5e}")
-    print(f"wrote {out}/: results.h5, summary.json, shape.pvd ({len(results.t)} output instants)")
+    if any_sides:
+        print(
+            "  the joint strain is the force-balance one (from the joint's equilibrium, right for every\n"
+            "  method); the kinematic one is the element's own strain at its end, shown for comparison"
+        )
+    files = "results.h5, summary.json, shape.pvd, joints.pvd" + (", modes.pvd" if results.modes is not None else "")
+    print(f"wrote {out}/: {files} ({len(results.t)} output instants)")
+
+
+def _failed(err: SolverError, out: Path, existed: bool) -> SolverError:
+    """The solver's message for the command line: without what the Python API keeps (err.trajectory),
+    and with what `ancf run` keeps of a failed run: nothing."""
+    message = re.sub(r"\s*Output instants kept in err\.trajectory: \d+\.?$", "", str(err)).rstrip(".")
+    where = f"the earlier {out} is left as it was" if existed else f"{out} was not created"
+    return SolverError(f"{message}. No results were written; {where}")
 
 
 def run(args) -> int:
-    """`ancf run`: read, solve, write into a temporary directory, then replace --out."""
+    """`ancf run`: read, compile, solve, write into a temporary directory, then replace --out."""
+    from ancf.compile_cache import CompileWatch
+
+    with CompileWatch(on_first=_compiling(args.quiet)) as watch:
+        return _run(args, watch)
+
+
+def _run(args, watch) -> int:
     from ancf.io import read_model, write_hdf5, write_summary, write_vtk
 
     try:
@@ -149,17 +271,21 @@ def run(args) -> int:
             raise UsageError(f"--t-end must be positive, got {args.t_end}")
         model = replace(model, analysis=model.analysis.until(args.t_end))
     target = out.resolve()
+    existed = target.exists()
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         work = _sibling(target, "new")
     except OSError as err:
         raise UsageError(f"--out {out}: cannot create a directory there ({err.strerror or err})") from None
     try:
-        results = _solve(model, args.quiet)
+        results = _solve(model, args.quiet, watch)
+        results.statistics["compile_time_s"] = watch.seconds
         write_hdf5(results, model, work / "results.h5")
         write_vtk(results, work)
         write_summary(results, model, work / "summary.json")  # last: it marks a finished directory
         _replace_dir(work, target)
+    except SolverError as err:
+        raise _failed(err, out, existed) from None
     except ModelError as err:
         raise ModelError(f"{model.path}: {err}") from None
     except OSError as err:
@@ -168,6 +294,29 @@ def run(args) -> int:
         shutil.rmtree(work, ignore_errors=True)
     if not args.quiet:
         _print_summary(model, results, out)
+    return 0
+
+
+def warm_up_command(args) -> int:
+    """`ancf warm-up`: compile the kernels of the common kinds of model into Numba's cache."""
+    from ancf.compile_cache import CompileWatch, warm_up_common
+
+    def report(description, seconds):
+        if not args.quiet:
+            print(f"  {description}: {seconds:.3g} s", flush=True)
+
+    with CompileWatch(on_first=_compiling(args.quiet)) as watch:
+        warm_up_common(report)
+    if not args.quiet:
+        from ancf import compile_cache
+
+        where = os.environ.get("NUMBA_CACHE_DIR") or "the __pycache__ directories of ancf's sources"
+        if compile_cache.NOTICE:
+            print(f"ancf warm-up: compiled the kernels in {watch.seconds:.3g} s, but they are not cached")
+        elif watch.count:
+            print(f"ancf warm-up: compiled the kernels in {watch.seconds:.3g} s; cached in {where}")
+        else:
+            print(f"ancf warm-up: the kernels were cached already, in {where}")
     return 0
 
 
@@ -189,6 +338,30 @@ def plot(args) -> int:
     return 0
 
 
+def animate_command(args) -> int:
+    """`ancf animate`: a GIF or MP4 of a results.h5 file's deformed shape over time (or its modes)."""
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    except ImportError:
+        raise UsageError("'ancf animate' needs matplotlib, which is not installed: pip install 'ancf[plot]'") from None
+    from ancf.io.animation import animate
+
+    if args.fps <= 0 or args.max_frames <= 0:
+        raise UsageError(f"--fps and --max-frames must be positive, got {args.fps} and {args.max_frames}")
+    try:
+        written = animate(
+            Path(args.results), Path(args.out), scale=args.scale, fps=args.fps, max_frames=args.max_frames
+        )
+    except ValueError as err:
+        raise UsageError(err) from None
+    except OSError as err:
+        raise UsageError(f"{args.out}: cannot write the animation ({err.strerror or err})") from None
+    print(f"wrote {written}")
+    return 0
+
+
 def paper(args) -> int:
     """Reproduce the reference study: joint_strains.csv, figures and report.md in args.out."""
     from ancf.studies.paper2019 import run_paper
@@ -204,7 +377,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ancf", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
     )
-    parser.add_argument("--version", action="version", version=f"ancf {ancf.__version__}")
+    parser.add_argument("--version", action="version", version=f"ancf {__version__}")
     commands = parser.add_subparsers(title="commands", metavar="COMMAND", required=True)
     p = commands.add_parser(
         "run",
@@ -239,6 +412,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", type=float, default=1.0, help="magnify displacements in the shape plot (default 1)")
     p.set_defaults(command=plot)
     p = commands.add_parser(
+        "animate",
+        help="animate the deformed shape over time (or the mode shapes) of a results.h5, as GIF or MP4",
+        description="Write an animation of the results.h5 that 'ancf run' wrote: the deformed shape at the output "
+        "instants (dynamic and static analyses) or each mode swinging in turn (modal analyses). The suffix of "
+        "--out chooses the format: .gif (Pillow) or .mp4 (ffmpeg, if installed).",
+    )
+    p.add_argument("results", metavar="RESULTS", help="results.h5 written by 'ancf run'")
+    p.add_argument("--out", metavar="FILE", required=True, help="the animation, .gif or .mp4")
+    p.add_argument("--scale", type=float, default=1.0, help="magnify displacements (default 1)")
+    p.add_argument("--fps", type=int, default=20, help="frames per second (default 20)")
+    p.add_argument("--max-frames", type=int, default=300, help="at most this many output instants (default 300)")
+    p.set_defaults(command=animate_command)
+    p = commands.add_parser(
         "paper",
         help="reproduce the reference study's two benchmark problems: CSV table, figures, report",
         description="Run the stepped straight beam and the folded beam of the reference study (Zhang & Cheng "
@@ -251,11 +437,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress display")
     p.set_defaults(command=paper)
+    p = commands.add_parser(
+        "warm-up",
+        help="compile the kernels ahead (otherwise the first run does it, up to a minute or so)",
+        description=WARM_UP_HELP,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(command=warm_up_command)
     return parser
 
 
-def main(argv=None) -> int:
-    """Entry point of the `ancf` command; returns the exit code."""
+def _main(argv) -> int:
     args = _parser().parse_args(argv)
     try:
         return args.command(args)
@@ -265,6 +458,28 @@ def main(argv=None) -> int:
     except SolverError as err:
         print(f"ancf: solver failed: {err}", file=sys.stderr)
         return 1
+
+
+def _discard_stdout() -> None:
+    """Point the standard output at /dev/null: what is still buffered for a closed pipe goes nowhere
+    (instead of a BrokenPipeError when Python flushes it at exit)."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def main(argv=None) -> int:
+    """Entry point of the `ancf` command; returns the exit code."""
+    try:
+        try:
+            return _main(argv)
+        finally:
+            sys.stdout.flush()  # here, not at exit, so that a closed pipe is seen here
+    except BrokenPipeError:  # the reader has gone (`ancf ... | head -1`): stop quietly, as for SIGPIPE
+        _discard_stdout()
+        return 141
 
 
 if __name__ == "__main__":
