@@ -9,7 +9,6 @@ C: constraint) and both integration variants, recovers the joint strains at B ki
 temporary directory beside it and replaces it only when everything has succeeded.
 """
 
-import argparse
 import csv
 import math
 import os
@@ -24,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ancf.compile_cache import CompileWatch, warm_up
 from ancf.errors import SolverError
 from ancf.post import along_member, joint_sides, member_values, sample_points
 from ancf.solvers.generalized_alpha import solve_dynamic
@@ -142,13 +142,14 @@ def run_case(case: Case) -> RunResult:
     else:
         shape_times = []
         output_times = [t_rep]
-    start = time.perf_counter()
     message, completed = "", True
-    try:
-        traj = solve_dynamic(system, case.span, case.step, output_times=output_times)
-    except SolverError as err:
-        traj, message, completed = err.trajectory, str(err), False
-    wall = time.perf_counter() - start
+    with CompileWatch() as watch:  # what Numba still compiles here is not the run's time
+        start = time.perf_counter()
+        try:
+            traj = solve_dynamic(system, case.span, case.step, output_times=output_times)
+        except SolverError as err:
+            traj, message, completed = err.trajectory, str(err), False
+        wall = time.perf_counter() - start - watch.seconds
     nan2 = (math.nan, math.nan)
     strain = {"kinematic": nan2, "force": nan2}
     i = None
@@ -358,8 +359,19 @@ def _describe(r: RunResult) -> str:
     )
 
 
-def _map(fn: Callable, items: Sequence, workers: int, on_done: Callable) -> list:
-    """fn over items (in a process pool if workers > 1), in the items' order; on_done(result) as each ends."""
+def warm_up_kinds(cases: Sequence[Case]) -> None:
+    """Compile, or load from Numba's cache, the kernels of every kind of case (one per problem, joint
+    method and integration rule), so that no run's wall time includes them."""
+    kinds = {}
+    for c in cases:
+        kinds.setdefault((c.problem, c.method, c.integration), c)
+    for c in kinds.values():
+        warm_up(c.structure(), c.integration, "dynamic", step=c.step)
+
+
+def _map(fn: Callable, items: Sequence, workers: int, on_done: Callable, warm: Sequence[Case] = ()) -> list:
+    """fn over items (in a process pool if workers > 1), in the items' order; on_done(result) as each
+    ends. Each worker process first loads the kernels of the cases `warm` (warm_up_kinds)."""
     if workers <= 1 or len(items) <= 1:
         out = []
         for it in items:
@@ -367,7 +379,7 @@ def _map(fn: Callable, items: Sequence, workers: int, on_done: Callable) -> list
             on_done(out[-1])
         return out
     results = [None] * len(items)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    with ProcessPoolExecutor(max_workers=workers, initializer=warm_up_kinds, initargs=(warm,)) as pool:
         futures = {pool.submit(fn, it): j for j, it in enumerate(items)}
         from concurrent.futures import as_completed
 
@@ -393,6 +405,7 @@ class PaperRun:
     wall_time_s: float
     study_wall_time_s: float
     reference_wall_time_s: float
+    compile_wall_time_s: float = 0.0  # compiling the kernels, or loading them from the cache, first
     figures: list = field(default_factory=list)
 
 
@@ -418,12 +431,19 @@ def run_paper(
     n_checks = 0 if quick else len(keys) * 4
     bar = _Progress(len(cases) + (0 if quick else len(keys) + n_checks), progress)
     del n_ref
+    with CompileWatch() as watch:
+        warm_up_kinds(cases)
+    compile_wall = time.perf_counter() - t0
+    if progress:
+        done_how = f"compiled in {watch.seconds:.1f} s" if watch.count else "loaded from the cache"
+        print(f"kernels {done_how} ({compile_wall:.1f} s, in no run's time below)", file=sys.stderr, flush=True)
+    t_study = time.perf_counter()
     order = sorted(range(len(cases)), key=lambda j: -cases[j].cost())
-    done = _map(run_case, [cases[j] for j in order], workers, lambda r: bar(_describe(r)))
+    done = _map(run_case, [cases[j] for j in order], workers, lambda r: bar(_describe(r)), warm=cases)
     results = [None] * len(cases)
     for j, r in zip(order, done):
         results[j] = r
-    study_wall = time.perf_counter() - t0
+    study_wall = time.perf_counter() - t_study
 
     references: dict = {}
     t1 = time.perf_counter()
@@ -439,12 +459,16 @@ def run_paper(
 
         # the folded ladders are the longest: start them first
         order_k = sorted(keys, key=lambda k: k[0] == "straight")
-        refs = _map(converge_reference, order_k, workers, ladder_done)
+        refs = _map(converge_reference, order_k, workers, ladder_done, warm=cases)
         references = {r.key: r for r in refs}
         checks = [(k, item) for k in order_k for item in reference_checks(references[k])]
         checks.sort(key=lambda c: -c[1][1].cost())
         check_results = _map(
-            _run_check, [c[1] for c in checks], workers, lambda nr: bar(f"check {nr[0]:18s} {_describe(nr[1])}")
+            _run_check,
+            [c[1] for c in checks],
+            workers,
+            lambda nr: bar(f"check {nr[0]:18s} {_describe(nr[1])}"),
+            warm=cases,
         )
         for (k, _), (name, r) in zip(checks, check_results):
             (fl, fr), (kl, kr) = r.strain["force"], r.strain["kinematic"]
@@ -452,12 +476,13 @@ def run_paper(
     ref_wall = time.perf_counter() - t1
 
     rows = csv_rows(results, references)
-    run = PaperRun(out_dir, results, references, rows, 0.0, study_wall, ref_wall)
+    run = PaperRun(out_dir, results, references, rows, 0.0, study_wall, ref_wall, compile_wall)
     _write_atomically(out_dir, lambda tmp: _write_outputs(tmp, run, quick))
     run.wall_time_s = time.perf_counter() - t0
     if progress:
         print(
-            f"wrote {out_dir}/ in {run.wall_time_s:.1f} s (study {study_wall:.1f} s, references {ref_wall:.1f} s)",
+            f"wrote {out_dir}/ in {run.wall_time_s:.1f} s (kernels {compile_wall:.1f} s, study {study_wall:.1f} s, "
+            f"references {ref_wall:.1f} s)",
             file=sys.stderr,
         )
     return run
@@ -887,7 +912,8 @@ def report_markdown(run: PaperRun, quick: bool) -> str:
     lines = [
         "# Slope discontinuities: the reference study (Zhang & Cheng 2019)",
         "",
-        "Generated by `python -m ancf.studies.paper2019`" + (" --quick (no converged references)." if quick else "."),
+        "Generated by `ancf paper`" + (" --quick (no converged references)." if quick else "."),
+        f"Kernels compiled (or loaded from Numba's cache) first: {run.compile_wall_time_s:.1f} s, in no run's time. "
         f"Study runs: {len(run.results)} in {run.study_wall_time_s:.1f} s"
         + ("" if quick else f"; converged references: {run.reference_wall_time_s:.1f} s")
         + ".",
@@ -986,15 +1012,10 @@ def report_markdown(run: PaperRun, quick: bool) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ancf.studies.paper2019", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", required=True, help="output directory (replaced atomically)")
-    parser.add_argument("--quick", action="store_true", help="skip the converged references")
-    parser.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
-    parser.add_argument("--no-progress", action="store_true", help="no progress lines on stderr")
-    args = parser.parse_args(argv)
-    run = run_paper(args.out, quick=args.quick, progress=not args.no_progress, workers=args.workers)
-    failed = [r for r in run.results if not r.completed]
-    return 1 if failed else 0
+    """`python -m ancf.studies.paper2019 ARGS` is `ancf paper ARGS`: one command, one set of flags."""
+    from ancf.cli import main as ancf_main
+
+    return ancf_main(["paper", *(sys.argv[1:] if argv is None else argv)])
 
 
 if __name__ == "__main__":
