@@ -84,16 +84,16 @@ def test_reusing_the_factorization_near_convergence_changes_nothing_but_the_work
 
 
 def test_compiled_stretches_take_the_same_steps_as_the_python_loop():
-    """Fixed steps with the banded solver run in compiled stretches between output instants;
-    a progress callback sends every step through the Python loop: the same steps and states."""
+    """Fixed steps run in compiled stretches between output instants; compiled=False sends every
+    step through the Python loop: the same steps and states."""
     system = ancf.System(stepped_beam("constraint", 0.004, 6))
     outputs = [0.05, 0.3, 0.5]
     fast = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs)
-    slow = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs, progress=lambda t: None)
+    slow = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs, compiled=False)
     assert fast.n_steps == slow.n_steps == 50
     assert np.array_equal(fast.t, slow.t) and np.allclose(fast.t, outputs, rtol=0, atol=1e-15)
     assert np.array_equal(fast.steps.t, slow.steps.t) and np.allclose(fast.steps.h, slow.steps.h, rtol=1e-12)
-    assert fast.steps.iterations == slow.steps.iterations
+    assert np.array_equal(fast.steps.iterations, slow.steps.iterations)
     assert np.array_equal(fast.q, slow.q) and np.array_equal(fast.lam, slow.lam)
     assert fast.n_iterations_all == slow.n_iterations_all
 
@@ -103,10 +103,10 @@ def test_a_step_that_fails_in_a_compiled_stretch_is_halved_as_in_the_python_loop
     hands its failed attempt to the Python loop, which halves it; the same run either way."""
     system = ancf.System(stepped_beam("transformation", 0.001, 4))
     fast = ancf.solve_dynamic(system, 2.5, 1e-2, output_times=[0.6, 2.5])
-    slow = ancf.solve_dynamic(system, 2.5, 1e-2, output_times=[0.6, 2.5], progress=lambda t: None)
+    slow = ancf.solve_dynamic(system, 2.5, 1e-2, output_times=[0.6, 2.5], compiled=False)
     assert fast.n_step_reductions > 0
     assert fast.reductions == slow.reductions
-    assert fast.steps.t == slow.steps.t and np.array_equal(fast.q, slow.q)
+    assert np.array_equal(fast.steps.t, slow.steps.t) and np.array_equal(fast.q, slow.q)
     assert fast.n_iterations_all == slow.n_iterations_all > fast.n_iterations  # failed attempts, counted once
 
 

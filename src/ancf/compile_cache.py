@@ -161,7 +161,7 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
 
     It runs a fresh System of the same structure with its loads scaled by GENTLE (the same element
     types, joint methods and linear solver, hence the same compiled specializations) for one load
-    step, or one time step with and one without a progress callback (the two ways solve_dynamic
+    step, or one time step in a compiled stretch and one from Python (the two ways solve_dynamic
     steps), without halvings or bisections. Whether that converges does not matter: a failure
     here is left for the analysis itself to report. False if the structure was refused (a
     ModelError, say a mechanism: then nothing was compiled but the set-up), or for another kind.
@@ -187,10 +187,10 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
             Results.from_static(sol, 0.0)
             return True
         newton = newton or Newton()
-        for progress in (None, lambda t: None):
+        for compiled in (True, False):  # the compiled stretches, and the Python loop that halves steps
             try:  # t = 0 is recorded before the step, so a failed step still leaves an instant
                 traj = solve_dynamic(
-                    system, step, step, integrator, newton, [0.0, step], max_step_halvings=0, progress=progress
+                    system, step, step, integrator, newton, [0.0, step], max_step_halvings=0, compiled=compiled
                 )
             except SolverError as err:
                 traj = err.trajectory

@@ -1,20 +1,54 @@
 """A time series of states at output instants, with the solver's work counters."""
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ancf.system import System
 
 
-@dataclass
 class StepRecord:
-    """Per accepted step: end time, step size, Newton iterations, relative residual at the last evaluation."""
+    """The accepted steps: how many, their Newton iterations, and (history=True) per step the end
+    time, step size, Newton iterations and relative residual at the last evaluation. Without the
+    history its memory does not grow with the steps (long runs)."""
 
-    t: list[float] = field(default_factory=list)
-    h: list[float] = field(default_factory=list)
-    iterations: list[int] = field(default_factory=list)
-    residual: list[float] = field(default_factory=list)
+    def __init__(self, history: bool = True):
+        self.history = history
+        self.count = 0
+        self.iterations_total = 0
+        self._arrays: list[tuple[np.ndarray, ...]] = []  # (t, h, iterations, residual) of stretches of steps
+
+    def add(self, t, h, iterations, residual) -> None:
+        """Steps ending at t (array-likes of equal length) with their sizes, iterations and residuals."""
+        iterations = np.asarray(iterations, dtype=np.int64)
+        self.count += iterations.size
+        self.iterations_total += int(iterations.sum())
+        if self.history and iterations.size:
+            self._arrays.append((np.asarray(t, float), np.asarray(h, float), iterations, np.asarray(residual, float)))
+            tail = self._arrays[-64:]
+            if len(tail) == 64 and all(a[0].size == 1 for a in tail):  # single steps: merged 64 at a time
+                self._arrays[-64:] = [tuple(np.concatenate(c) for c in zip(*tail))]
+
+    def _column(self, k: int, dtype) -> np.ndarray:
+        if not self.history:
+            raise ValueError("the steps' history was not kept (solve_dynamic(..., step_history=False))")
+        return np.concatenate([a[k] for a in self._arrays]) if self._arrays else np.zeros(0, dtype)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self._column(0, float)
+
+    @property
+    def h(self) -> np.ndarray:
+        return self._column(1, float)
+
+    @property
+    def iterations(self) -> np.ndarray:
+        return self._column(2, np.int64)
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self._column(3, float)
 
 
 @dataclass
@@ -45,7 +79,7 @@ class Trajectory:
 
     @property
     def n_steps(self) -> int:
-        return len(self.steps.t)
+        return self.steps.count
 
     @property
     def n_step_reductions(self) -> int:
@@ -55,7 +89,7 @@ class Trajectory:
     @property
     def n_iterations(self) -> int:
         """Newton iterations of the accepted steps (n_iterations_all counts failed attempts too)."""
-        return int(np.sum(self.steps.iterations))
+        return self.steps.iterations_total
 
     def index(self, t: float) -> int:
         """Index of the output instant t (which must be one of them, to round-off)."""

@@ -15,6 +15,7 @@ infinity rho_inf; rho_inf = 1 is the trapezoidal rule (no numerical damping).
 """
 
 import math
+import time
 from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
 
@@ -162,15 +163,16 @@ def _step(eq, solver, q, v, a, aa, lam, h, scheme, settings, newton_work, Ma):
 
 
 @njit(cache=True)
-def _raises_energy(T, U, V, energy, energy_growth):
-    """Whether a step to energies T, U, V from the total `energy` creates energy (beyond round-off)."""
-    return T + U + V - energy > energy_growth * (abs(T) + abs(U) + abs(V))
+def _raises_energy(T, U, V, energy, energy_growth, energy_floor):
+    """Whether a step to energies T, U, V from the total `energy` creates energy beyond round-off:
+    more than energy_growth times the energy scale |T| + |U| + |V|, or than energy_floor if larger."""
+    return T + U + V - energy > energy_growth * max(abs(T) + abs(U) + abs(V), energy_floor)
 
 
 @njit(cache=True)
 def _advance(
-    eq, solver, q, v, a, aa, lam, t, times, energy, energy_growth, scheme, settings, newton_work, Ma, iterations,
-    residuals,
+    eq, solver, q, v, a, aa, lam, t, times, energy, energy_growth, energy_floor, scheme, settings, newton_work, Ma,
+    iterations, residuals,
 ):  # fmt: skip
     """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.advance).
 
@@ -185,7 +187,7 @@ def _advance(
         )
         factorizations += nf
         attempted += it
-        if verdict == CONVERGED and _raises_energy(T, Ue, V, energy, energy_growth):
+        if verdict == CONVERGED and _raises_energy(T, Ue, V, energy, energy_growth, energy_floor):
             verdict, worst = RAISES_ENERGY, 0
         if verdict != CONVERGED:
             return k, q, v, a, aa, lam, energy, factorizations, attempted, verdict, r, worst
@@ -215,6 +217,9 @@ class _Stepper:
         self.settings = newton.compiled()
         self.work = work(system.N, newton.max_iterations)
         self.Ma = np.empty(system.n)
+        # the energy of round-off strains (strain sqrt(2 eps) in every member): below it, energy
+        # differences are noise (a structure at rest without loads has energies of 1e-24 J)
+        self.energy_floor = np.finfo(float).eps * sum(m.EA * m.length for m in system.structure.members)
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant loads."""
@@ -263,8 +268,8 @@ class _Stepper:
         the steps done, and the failure of the next (None if all done)."""
         iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
         done, *state, energy, factorizations, attempted, verdict, r, worst = _advance(
-            self.eq, self.solver, *state, t, times, energy, energy_growth, self.scheme, self.settings, self.work,
-            self.Ma, iterations, residuals,
+            self.eq, self.solver, *state, t, times, energy, energy_growth, self.energy_floor, self.scheme,
+            self.settings, self.work, self.Ma, iterations, residuals,
         )  # fmt: skip
         self.n_factorizations += factorizations
         self.n_iterations_all += attempted
@@ -272,15 +277,41 @@ class _Stepper:
         return done, tuple(state), energy, iterations[:done], residuals[:done], failure
 
 
-def _time_grid(t_end: float, step: float, output_times) -> np.ndarray:
-    """Multiples of the step up to t_end, with every output instant inserted exactly."""
-    k = int(math.floor(t_end / step * (1 + 1e-12)))
-    grid = np.concatenate([np.arange(1, k + 1) * step, np.asarray(output_times, dtype=float), [t_end]])
-    grid = np.unique(grid[grid > 0])
-    keep = np.concatenate([[True], np.diff(grid) > 1e-9 * step])
-    grid = grid[keep]
-    grid[-1] = t_end
-    return grid
+STRETCH = 4096  # fixed steps per compiled call at most: the time grid is made a stretch at a time
+PROGRESS_SECONDS = 0.2  # wall time between calls of a progress callback (each costs a return to Python)
+
+
+def _close(times: np.ndarray, tolerance: float) -> np.ndarray:
+    """Sorted times without the points closer than tolerance to the one before (the first is kept)."""
+    times = np.unique(times)
+    return times[np.concatenate([[True], np.diff(times) > tolerance])]
+
+
+def _time_grid(t_end: float, step: float, outputs: np.ndarray, stretch: int = STRETCH):
+    """The multiples of the step up to t_end with every output instant inserted exactly, t_end the
+    last, a stretch of about `stretch` steps at a time (so that memory does not grow with the steps).
+    Stretches are cut half a step after a multiple: no two points closer than 1e-9 step lie in two."""
+    tolerance = 1e-9 * step
+    outputs = _close(outputs[outputs > 0], tolerance) if outputs.size else outputs
+    last = int(math.floor(t_end / step * (1 + 1e-12)))
+    for first in range(0, max(last, 1), stretch):
+        end = min(first + stretch, last)
+        low, high = (first + 0.5) * step if first else 0.0, (end + 0.5) * step if end < last else math.inf
+        inside = outputs[(outputs > low) & (outputs <= high)]
+        grid = np.concatenate([np.arange(first + 1, end + 1) * step, inside, [t_end] if end == last else []])
+        grid = _close(grid[grid > 0], tolerance)
+        if end == last:
+            grid[-1] = t_end
+        yield grid
+
+
+def _wanted(targets: np.ndarray, outputs: np.ndarray, tolerance: float) -> np.ndarray:
+    """Which targets are output instants (within tolerance of one); outputs sorted."""
+    if not outputs.size:
+        return np.zeros(targets.shape, dtype=bool)
+    k = np.searchsorted(outputs, targets)
+    below, above = outputs[np.clip(k - 1, 0, outputs.size - 1)], outputs[np.clip(k, 0, outputs.size - 1)]
+    return np.minimum(np.abs(below - targets), np.abs(above - targets)) <= tolerance
 
 
 def solve_dynamic(
@@ -295,16 +326,22 @@ def solve_dynamic(
     linear_solver: str = "auto",
     step_control: StepControl | None = None,
     progress=None,
+    *,
+    step_history: bool = True,
+    compiled: bool = True,
 ) -> Trajectory:
     """Integrate from rest in the undeformed state to t_end with steps of `step`.
 
     output_times: instants to record (hit exactly); None records every step (and t = 0).
     step_control: adaptive steps with error control, starting from `step`; None: fixed steps.
     A step is halved and retried when Newton fails, or when it would raise the total energy by
-    more than `energy_growth` times the energy scale (|T| + |U| + |V|): generalized-alpha does not
-    create energy, so such a step has converged to a spurious solution. After max_step_halvings
-    halvings in a row SolverError is raised; its `trajectory` holds every output instant so far.
-    progress(t) is called after every step if given.
+    more than `energy_growth` times the energy scale (|T| + |U| + |V|, at least the energy of
+    round-off strains): generalized-alpha does not create energy, so such a step has converged to
+    a spurious solution. After max_step_halvings halvings in a row SolverError is raised; its
+    `trajectory` holds every output instant so far. progress(t) is called about every
+    PROGRESS_SECONDS of wall time and at the output instants. step_history=False keeps only the counts of the steps
+    (Trajectory.steps), so memory does not grow with them; compiled=False takes every fixed step
+    from Python instead of in compiled stretches (the same steps, slower: for checking).
     """
     integrator = integrator or GeneralizedAlpha()
     newton = newton or Newton()
@@ -315,7 +352,7 @@ def solve_dynamic(
     if outputs.size and (outputs[0] < 0 or outputs[-1] > t_end * (1 + 1e-12)):
         raise ValueError(f"output instants must lie in [0, t_end = {t_end}], got {list(outputs)}")
     stepper = _Stepper(system, integrator, newton, linear_solver)
-    steps = StepRecord()
+    steps = StepRecord(step_history)
     records: list[tuple] = []
     reductions: list[tuple[float, float, str]] = []
 
@@ -340,81 +377,85 @@ def solve_dynamic(
     if record_every_step or np.any(np.abs(outputs) <= 1e-12):
         record(0.0, state)
     adaptive = step_control is not None
-    targets = (
-        np.unique(np.concatenate([outputs[outputs > 0], [t_end]])) if adaptive else _time_grid(t_end, step, outputs)
-    )
-    wanted = np.array([record_every_step or bool(np.any(np.abs(outputs - tt) <= 1e-9 * step)) for tt in targets])
-    # fixed steps run in compiled stretches up to the next output instant; a step that fails there
-    # goes on below, where it is halved
-    compiled_stretches = not adaptive and progress is None
+    if adaptive:
+        stretches = [np.unique(np.concatenate([outputs[outputs > 0], [t_end]]))]
+    else:
+        stretches = _time_grid(t_end, step, outputs)
+    # fixed steps run in compiled stretches up to the next output instant (or progress call); a
+    # step that fails there goes on below, where it is halved
+    compiled_stretches = compiled and not adaptive
+    longest = STRETCH if progress is None else 16  # then as many steps as take PROGRESS_SECONDS
     h_next = step
-    i = 0
-    while i < targets.shape[0]:
-        failed = None
-        if compiled_stretches:
-            rest = wanted[i:]
-            end = i + int(np.argmax(rest)) if rest.any() else targets.shape[0] - 1
-            done, state, energy, its, res, failed = stepper.advance(
-                state, t, targets[i : end + 1], energy, energy_growth
-            )
-            if done:
-                times = targets[i : i + done]
-                steps.t.extend(times.tolist())
-                steps.h.extend(np.diff(times, prepend=t).tolist())
-                steps.iterations.extend(its.tolist())
-                steps.residual.extend(res.tolist())
-                t, i = float(times[-1]), i + done
-                if wanted[i - 1]:
-                    record(t, state)
-            if i > end:
-                continue
-        t_next = targets[i]
-        h = h_next if adaptive else t_next - t
-        depth = 0
-        while t < t_next - 1e-12 * t_next:
-            h = min(h, t_next - t)
-            try:
-                if failed is not None:  # the attempt at the full step, made in the compiled stretch
-                    failed, failure = None, failed
-                    raise failure
-                *new, its, r, (T, U, V) = stepper.step(*state, h)
-                if _raises_energy(T, U, V, energy, energy_growth):
-                    raise stepper.failure(RAISES_ENERGY, r, 0)
-                if adaptive:
-                    g = integrator
-                    error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
-                    ratio = error / (step_control.tol * stepper.size)
-                    if ratio > 1.0:
-                        reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
-                        h *= step_control.factor(ratio)
-                        continue
-                    h_next = min(h * step_control.factor(ratio), step_control.max_step)
-            except _Failure as fail:
-                if depth < max_step_halvings:
-                    reductions.append((t, h, fail.why))
-                    h /= 2.0
-                    depth += 1
-                    continue
-                message = (
-                    f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
-                    f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
-                    f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: {len(records)}."
+    for targets in stretches:
+        wanted = np.ones(targets.shape, dtype=bool) if record_every_step else _wanted(targets, outputs, 1e-9 * step)
+        i = 0
+        while i < targets.shape[0]:
+            failed = None
+            if compiled_stretches:
+                rest = wanted[i : i + longest]
+                end = i + (int(np.argmax(rest)) if rest.any() else rest.shape[0] - 1)
+                started = time.perf_counter()
+                done, state, energy, its, res, failed = stepper.advance(
+                    state, t, targets[i : end + 1], energy, energy_growth
                 )
-                err = SolverError(message)
-                err.trajectory = trajectory(False, message)
-                raise err from None
-            state, energy = tuple(new), T + U + V
-            t_taken = t
-            t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
-            steps.t.append(t)
-            steps.h.append(t - t_taken)
-            steps.iterations.append(its)
-            steps.residual.append(r)
-            if adaptive:
-                h = h_next
-            if progress is not None:
-                progress(t)
-        if wanted[i]:
-            record(t_next, state)
-        i += 1
+                if progress is not None and done:
+                    per_step = (time.perf_counter() - started) / done
+                    longest = int(min(STRETCH, max(16, PROGRESS_SECONDS / max(per_step, 1e-9))))
+                if done:
+                    times = targets[i : i + done]
+                    steps.add(times, np.diff(times, prepend=t), its, res)
+                    t, i = float(times[-1]), i + done
+                    if wanted[i - 1]:
+                        record(t, state)
+                    if progress is not None:
+                        progress(t)
+                if i > end:
+                    continue
+            t_next = targets[i]
+            h = h_next if adaptive else t_next - t
+            depth = 0
+            while t < t_next - 1e-12 * t_next:
+                h = min(h, t_next - t)
+                try:
+                    if failed is not None:  # the attempt at the full step, made in the compiled stretch
+                        failed, failure = None, failed
+                        raise failure
+                    *new, its, r, (T, U, V) = stepper.step(*state, h)
+                    if _raises_energy(T, U, V, energy, energy_growth, stepper.energy_floor):
+                        raise stepper.failure(RAISES_ENERGY, r, 0)
+                    if adaptive:
+                        g = integrator
+                        error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
+                        ratio = error / (step_control.tol * stepper.size)
+                        if ratio > 1.0:
+                            reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
+                            h *= step_control.factor(ratio)
+                            continue
+                        h_next = min(h * step_control.factor(ratio), step_control.max_step)
+                except _Failure as fail:
+                    if depth < max_step_halvings:
+                        reductions.append((t, h, fail.why))
+                        h /= 2.0
+                        depth += 1
+                        continue
+                    message = (
+                        f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
+                        f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
+                        f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
+                        f"{len(records)}."
+                    )
+                    err = SolverError(message)
+                    err.trajectory = trajectory(False, message)
+                    raise err from None
+                state, energy = tuple(new), T + U + V
+                t_taken = t
+                t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
+                steps.add([t], [t - t_taken], [its], [r])
+                if adaptive:
+                    h = h_next
+                if progress is not None:
+                    progress(t)
+            if wanted[i]:
+                record(t_next, state)
+            i += 1
     return trajectory()
