@@ -2,6 +2,7 @@
 progress that does not slow the run down, and no step halved on the round-off of a structure at rest."""
 
 import math
+import pickle
 import tracemalloc
 from dataclasses import replace
 
@@ -102,3 +103,57 @@ def test_stretches_are_bounded(monkeypatch):
     system = ancf.System(stepped_beam("constraint", 0.004, 2))
     traj = ancf.solve_dynamic(system, 0.1, 1e-3, output_times=[0.1])
     assert traj.n_steps == 100 and max(lengths) == 16
+
+
+def interrupted_and_resumed(system, *args, **kwargs):
+    """The run stopped at its third checkpoint (each after an accepted step: checkpoint_seconds=0),
+    pickled and unpickled as a file would hold it, and resumed with the same arguments."""
+    saved = []
+
+    class Stop(Exception):
+        pass
+
+    def keep(checkpoint):
+        saved.append(pickle.dumps(checkpoint))
+        if len(saved) == 3:
+            raise Stop
+
+    with pytest.raises(Stop):
+        ancf.solve_dynamic(system, *args, checkpoint=keep, checkpoint_seconds=0.0, **kwargs)
+    resumed = ancf.solve_dynamic(system, *args, resume=pickle.loads(saved[-1]), **kwargs)
+    return pickle.loads(saved[-1]), resumed
+
+
+@pytest.mark.parametrize(
+    "method, H2, elements, kwargs",
+    [
+        ("constraint", 0.004, 4, dict(output_times=[0.05, 0.1, 0.3, 0.6])),  # compiled stretches
+        ("transformation", 0.001, 4, dict(output_times=[0.6, 2.5])),  # steps halved (raising the energy)
+        ("constraint", 0.004, 4, dict(output_times=None, compiled=False)),  # every step recorded, from Python
+        ("constraint", 0.004, 4, dict(output_times=[0.3, 0.6], step_control=ancf.StepControl(tol=1e-5))),
+    ],
+)
+def test_a_resumed_run_ends_as_an_uninterrupted_one_bit_for_bit(method, H2, elements, kwargs):
+    system = ancf.System(stepped_beam(method, H2, elements))
+    t_end = 2.5 if kwargs.get("output_times") == [0.6, 2.5] else 0.6
+    whole = ancf.solve_dynamic(system, t_end, 1e-2, **kwargs)
+    checkpoint, resumed = interrupted_and_resumed(system, t_end, 1e-2, **kwargs)
+    assert 0 < checkpoint.t < t_end
+    for name in ("t", "q", "v", "a", "lam", "kinetic", "strain", "potential", "constraint_residual"):
+        np.testing.assert_array_equal(getattr(resumed, name), getattr(whole, name), err_msg=name)
+    np.testing.assert_array_equal(resumed.steps.t, whole.steps.t)
+    np.testing.assert_array_equal(resumed.steps.iterations, whole.steps.iterations)
+    assert resumed.reductions == whole.reductions
+    assert (resumed.n_factorizations, resumed.n_iterations_all) == (whole.n_factorizations, whole.n_iterations_all)
+    if kwargs.get("output_times") == [0.6, 2.5]:
+        assert whole.n_step_reductions > 0
+
+
+def test_a_checkpoint_is_refused_by_another_run():
+    system = ancf.System(stepped_beam("constraint", 0.004, 4))
+    outputs = [0.1, 0.2, 0.25, 0.3]
+    checkpoint, _ = interrupted_and_resumed(system, 0.3, 1e-2, output_times=outputs)
+    with pytest.raises(ValueError, match="checkpoint is of another run: step"):
+        ancf.solve_dynamic(system, 0.3, 5e-3, output_times=outputs, resume=checkpoint)
+    with pytest.raises(ValueError, match="coordinates"):
+        ancf.solve_dynamic(ancf.System(stepped_beam("constraint", 0.004, 8)), 0.3, 1e-2, None, resume=checkpoint)

@@ -29,6 +29,12 @@ class StepRecord:
             if len(tail) == 64 and all(a[0].size == 1 for a in tail):  # single steps: merged 64 at a time
                 self._arrays[-64:] = [tuple(np.concatenate(c) for c in zip(*tail))]
 
+    def copy(self) -> "StepRecord":
+        """A record that later steps do not change (the arrays are never changed in place)."""
+        other = StepRecord(self.history)
+        other.count, other.iterations_total, other._arrays = self.count, self.iterations_total, list(self._arrays)
+        return other
+
     def _column(self, k: int, dtype) -> np.ndarray:
         if not self.history:
             raise ValueError("the steps' history was not kept (solve_dynamic(..., step_history=False))")

@@ -200,6 +200,23 @@ def _advance(
     return times.shape[0], q, v, a, aa, lam, energy, factorizations, attempted, CONVERGED, 0.0, 0
 
 
+@dataclass
+class Checkpoint:
+    """Everything solve_dynamic needs to go on from an accepted step as if it had never stopped
+    (`resume=`): the time, the state, the energy, what was recorded and counted so far, and the
+    run's settings, which a resumed run must repeat."""
+
+    t: float
+    state: tuple  # q, v, a, aa (the auxiliary acceleration), lam
+    energy: float
+    h_next: float
+    records: list
+    steps: StepRecord
+    reductions: list
+    counters: tuple  # factorizations, Newton iterations of all attempts, perturbed pivots
+    settings: dict
+
+
 class _Stepper:
     """State and preallocated work arrays of one generalized-alpha integration."""
 
@@ -229,6 +246,15 @@ class _Stepper:
         """Tiny pivots the linear solver replaced so far (a solver that pivots replaces none)."""
         counter = getattr(self.solver, "perturbed", None)
         return 0 if counter is None else int(counter[0])
+
+    def counters(self) -> tuple[int, int, int]:
+        return self.n_factorizations, self.n_iterations_all, self.perturbed_pivots()
+
+    def restore_counters(self, counters: tuple[int, int, int]) -> None:
+        self.n_factorizations, self.n_iterations_all, perturbed = counters
+        counter = getattr(self.solver, "perturbed", None)
+        if counter is not None:
+            counter[0] = perturbed
 
     def initial_state(self):
         """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
@@ -329,6 +355,9 @@ def solve_dynamic(
     *,
     step_history: bool = True,
     compiled: bool = True,
+    checkpoint=None,
+    checkpoint_seconds: float = 30.0,
+    resume: Checkpoint | None = None,
 ) -> Trajectory:
     """Integrate from rest in the undeformed state to t_end with steps of `step`.
 
@@ -342,6 +371,9 @@ def solve_dynamic(
     PROGRESS_SECONDS of wall time and at the output instants. step_history=False keeps only the counts of the steps
     (Trajectory.steps), so memory does not grow with them; compiled=False takes every fixed step
     from Python instead of in compiled stretches (the same steps, slower: for checking).
+    checkpoint(Checkpoint) is called about every checkpoint_seconds of wall time after an accepted
+    step; solve_dynamic(..., resume=that checkpoint) with the same arguments goes on from there and
+    ends with the trajectory of an uninterrupted run, bit for bit.
     """
     integrator = integrator or GeneralizedAlpha()
     newton = newton or Newton()
@@ -352,9 +384,18 @@ def solve_dynamic(
     if outputs.size and (outputs[0] < 0 or outputs[-1] > t_end * (1 + 1e-12)):
         raise ValueError(f"output instants must lie in [0, t_end = {t_end}], got {list(outputs)}")
     stepper = _Stepper(system, integrator, newton, linear_solver)
-    steps = StepRecord(step_history)
-    records: list[tuple] = []
-    reductions: list[tuple[float, float, str]] = []
+    settings = dict(
+        coordinates=system.n, multipliers=system.m, t_end=t_end, step=step, integrator=integrator, newton=newton,
+        outputs=outputs.tolist(), record_every_step=record_every_step, max_step_halvings=max_step_halvings,
+        energy_growth=energy_growth, linear_solver=stepper.plan.describe(), step_control=step_control,
+        step_history=step_history,
+    )  # fmt: skip
+    if resume is not None and resume.settings != settings:
+        changed = sorted(k for k in settings if resume.settings.get(k) != settings[k])
+        raise ValueError(f"the checkpoint is of another run: {', '.join(changed)} differ")
+    steps = StepRecord(step_history) if resume is None else resume.steps.copy()
+    records: list[tuple] = [] if resume is None else list(resume.records)
+    reductions: list[tuple[float, float, str]] = [] if resume is None else list(resume.reductions)
 
     def record(t, state):
         q, v, a, _, lam = state
@@ -371,11 +412,26 @@ def solve_dynamic(
             completed, message,
         )  # fmt: skip
 
-    state = stepper.initial_state()
-    energy = sum(stepper.energies(state[0], state[1]))
-    t = 0.0
-    if record_every_step or np.any(np.abs(outputs) <= 1e-12):
-        record(0.0, state)
+    if resume is None:
+        state = stepper.initial_state()
+        energy, t, h_next = sum(stepper.energies(state[0], state[1])), 0.0, step
+        if record_every_step or np.any(np.abs(outputs) <= 1e-12):
+            record(0.0, state)
+    else:
+        state, energy, t, h_next = tuple(x.copy() for x in resume.state), resume.energy, resume.t, resume.h_next
+        stepper.restore_counters(resume.counters)
+    saved = time.perf_counter()
+
+    def save_now():
+        nonlocal saved
+        if checkpoint is not None and time.perf_counter() - saved >= checkpoint_seconds:
+            copies = tuple(x.copy() for x in state)
+            counters = stepper.counters()
+            checkpoint(
+                Checkpoint(t, copies, energy, h_next, list(records), steps.copy(), list(reductions), counters, settings)
+            )
+            saved = time.perf_counter()
+
     adaptive = step_control is not None
     if adaptive:
         stretches = [np.unique(np.concatenate([outputs[outputs > 0], [t_end]]))]
@@ -385,10 +441,9 @@ def solve_dynamic(
     # step that fails there goes on below, where it is halved
     compiled_stretches = compiled and not adaptive
     longest = STRETCH if progress is None else 16  # then as many steps as take PROGRESS_SECONDS
-    h_next = step
     for targets in stretches:
         wanted = np.ones(targets.shape, dtype=bool) if record_every_step else _wanted(targets, outputs, 1e-9 * step)
-        i = 0
+        i = int(np.searchsorted(targets, t, side="right"))  # 0 but after a resume
         while i < targets.shape[0]:
             failed = None
             if compiled_stretches:
@@ -409,6 +464,7 @@ def solve_dynamic(
                         record(t, state)
                     if progress is not None:
                         progress(t)
+                    save_now()
                 if i > end:
                     continue
             t_next = targets[i]
@@ -453,9 +509,11 @@ def solve_dynamic(
                 steps.add([t], [t - t_taken], [its], [r])
                 if adaptive:
                     h = h_next
+                    save_now()  # (a fixed step halved goes on with the halved step: not from a checkpoint)
                 if progress is not None:
                     progress(t)
             if wanted[i]:
                 record(t_next, state)
             i += 1
+            save_now()
     return trajectory()
