@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import ancf
+from ancf.errors import Interrupted
 from ancf.solvers import generalized_alpha
 from ancf.solvers.generalized_alpha import _time_grid
 from ancf.studies.benchmarks import stepped_beam
@@ -76,12 +77,12 @@ def test_without_the_history_memory_does_not_grow_with_the_steps():
 
 
 def test_progress_is_called_now_and_then_and_the_steps_stay_the_same(monkeypatch):
-    """Progress is called after compiled stretches as long as PROGRESS_SECONDS of wall time (at
+    """Progress is called after compiled stretches as long as STRETCH_SECONDS of wall time (at
     first 16 steps), at the output instants and at the end; the steps are those of a run without."""
     system = ancf.System(stepped_beam("constraint", 0.004, 4))
     plain = ancf.solve_dynamic(system, 1.0, 1e-3, output_times=[0.3, 1.0])
     for seconds, fewest, most in ((1e-9, 1000 // 16, 1000 // 16 + 2), (1e3, 3, 3)):
-        monkeypatch.setattr(generalized_alpha, "PROGRESS_SECONDS", seconds)
+        monkeypatch.setattr(generalized_alpha, "STRETCH_SECONDS", seconds)
         calls = []
         watched = ancf.solve_dynamic(system, 1.0, 1e-3, output_times=[0.3, 1.0], progress=calls.append)
         assert np.array_equal(plain.q, watched.q) and np.array_equal(plain.steps.t, watched.steps.t)
@@ -157,3 +158,19 @@ def test_a_checkpoint_is_refused_by_another_run():
         ancf.solve_dynamic(system, 0.3, 5e-3, output_times=outputs, resume=checkpoint)
     with pytest.raises(ValueError, match="coordinates"):
         ancf.solve_dynamic(ancf.System(stepped_beam("constraint", 0.004, 8)), 0.3, 1e-2, None, resume=checkpoint)
+
+
+def test_ctrl_c_between_stretches_keeps_the_output_so_far():
+    """A KeyboardInterrupt (here raised by the progress callback, as Ctrl-C would arrive between two
+    compiled stretches) becomes ancf.errors.Interrupted with the output instants reached."""
+    system = ancf.System(stepped_beam("constraint", 0.004, 4))
+
+    def interrupt(t):
+        if t >= 0.3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(Interrupted, match=r"interrupted at t = 0\.3\d* s") as caught:
+        ancf.solve_dynamic(system, 1.0, 1e-3, output_times=[0.1, 0.2, 0.3, 1.0], progress=interrupt)
+    kept = caught.value.trajectory
+    assert not kept.completed and kept.t.tolist() == [0.1, 0.2, 0.3]
+    assert isinstance(caught.value, KeyboardInterrupt)

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ancf.assembly import csr_matvec_add
-from ancf.errors import SolverError
+from ancf.errors import Interrupted, SolverError
 from ancf.linalg import factor_and_solve
 from ancf.solution import StepRecord, Trajectory
 from ancf.solvers.newton import (
@@ -304,7 +304,7 @@ class _Stepper:
 
 
 STRETCH = 4096  # fixed steps per compiled call at most: the time grid is made a stretch at a time
-PROGRESS_SECONDS = 0.2  # wall time between calls of a progress callback (each costs a return to Python)
+STRETCH_SECONDS = 0.2  # wall time of a compiled stretch at most: progress shown, Ctrl-C seen, this often
 
 
 def _close(times: np.ndarray, tolerance: float) -> np.ndarray:
@@ -368,7 +368,7 @@ def solve_dynamic(
     round-off strains): generalized-alpha does not create energy, so such a step has converged to
     a spurious solution. After max_step_halvings halvings in a row SolverError is raised; its
     `trajectory` holds every output instant so far. progress(t) is called about every
-    PROGRESS_SECONDS of wall time and at the output instants. step_history=False keeps only the counts of the steps
+    STRETCH_SECONDS of wall time and at the output instants. step_history=False keeps only the counts of the steps
     (Trajectory.steps), so memory does not grow with them; compiled=False takes every fixed step
     from Python instead of in compiled stretches (the same steps, slower: for checking).
     checkpoint(Checkpoint) is called about every checkpoint_seconds of wall time after an accepted
@@ -440,80 +440,86 @@ def solve_dynamic(
     # fixed steps run in compiled stretches up to the next output instant (or progress call); a
     # step that fails there goes on below, where it is halved
     compiled_stretches = compiled and not adaptive
-    longest = STRETCH if progress is None else 16  # then as many steps as take PROGRESS_SECONDS
-    for targets in stretches:
-        wanted = np.ones(targets.shape, dtype=bool) if record_every_step else _wanted(targets, outputs, 1e-9 * step)
-        i = int(np.searchsorted(targets, t, side="right"))  # 0 but after a resume
-        while i < targets.shape[0]:
-            failed = None
-            if compiled_stretches:
-                rest = wanted[i : i + longest]
-                end = i + (int(np.argmax(rest)) if rest.any() else rest.shape[0] - 1)
-                started = time.perf_counter()
-                done, state, energy, its, res, failed = stepper.advance(
-                    state, t, targets[i : end + 1], energy, energy_growth
-                )
-                if progress is not None and done:
-                    per_step = (time.perf_counter() - started) / done
-                    longest = int(min(STRETCH, max(16, PROGRESS_SECONDS / max(per_step, 1e-9))))
-                if done:
-                    times = targets[i : i + done]
-                    steps.add(times, np.diff(times, prepend=t), its, res)
-                    t, i = float(times[-1]), i + done
-                    if wanted[i - 1]:
-                        record(t, state)
+    longest = 16  # steps in the first compiled stretch; then as many as take STRETCH_SECONDS
+    try:
+        for targets in stretches:
+            wanted = np.ones(targets.shape, dtype=bool) if record_every_step else _wanted(targets, outputs, 1e-9 * step)
+            i = int(np.searchsorted(targets, t, side="right"))  # 0 but after a resume
+            while i < targets.shape[0]:
+                failed = None
+                if compiled_stretches:
+                    rest = wanted[i : i + longest]
+                    end = i + (int(np.argmax(rest)) if rest.any() else rest.shape[0] - 1)
+                    started = time.perf_counter()
+                    done, state, energy, its, res, failed = stepper.advance(
+                        state, t, targets[i : end + 1], energy, energy_growth
+                    )
+                    if done:
+                        per_step = (time.perf_counter() - started) / done
+                        longest = int(min(STRETCH, max(16, STRETCH_SECONDS / max(per_step, 1e-9))))
+                        times = targets[i : i + done]
+                        steps.add(times, np.diff(times, prepend=t), its, res)
+                        t, i = float(times[-1]), i + done
+                        if wanted[i - 1]:
+                            record(t, state)
+                        if progress is not None:
+                            progress(t)
+                        if failed is None:  # (else the failed attempt, counted, would be made again)
+                            save_now()
+                    if i > end:
+                        continue
+                t_next = targets[i]
+                h = h_next if adaptive else t_next - t
+                depth = 0
+                while t < t_next - 1e-12 * t_next:
+                    h = min(h, t_next - t)
+                    try:
+                        if failed is not None:  # the attempt at the full step, made in the compiled stretch
+                            failed, failure = None, failed
+                            raise failure
+                        *new, its, r, (T, U, V) = stepper.step(*state, h)
+                        if _raises_energy(T, U, V, energy, energy_growth, stepper.energy_floor):
+                            raise stepper.failure(RAISES_ENERGY, r, 0)
+                        if adaptive:
+                            g = integrator
+                            error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
+                            ratio = error / (step_control.tol * stepper.size)
+                            if ratio > 1.0:
+                                reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
+                                h *= step_control.factor(ratio)
+                                continue
+                            h_next = min(h * step_control.factor(ratio), step_control.max_step)
+                    except _Failure as fail:
+                        if depth < max_step_halvings:
+                            reductions.append((t, h, fail.why))
+                            h /= 2.0
+                            depth += 1
+                            continue
+                        message = (
+                            f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
+                            f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
+                            f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
+                            f"{len(records)}."
+                        )
+                        err = SolverError(message)
+                        err.trajectory = trajectory(False, message)
+                        raise err from None
+                    state, energy = tuple(new), T + U + V
+                    t_taken = t
+                    t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
+                    steps.add([t], [t - t_taken], [its], [r])
+                    if adaptive:
+                        h = h_next
+                        save_now()  # (a fixed step halved goes on with the halved step: not from a checkpoint)
                     if progress is not None:
                         progress(t)
-                    save_now()
-                if i > end:
-                    continue
-            t_next = targets[i]
-            h = h_next if adaptive else t_next - t
-            depth = 0
-            while t < t_next - 1e-12 * t_next:
-                h = min(h, t_next - t)
-                try:
-                    if failed is not None:  # the attempt at the full step, made in the compiled stretch
-                        failed, failure = None, failed
-                        raise failure
-                    *new, its, r, (T, U, V) = stepper.step(*state, h)
-                    if _raises_energy(T, U, V, energy, energy_growth, stepper.energy_floor):
-                        raise stepper.failure(RAISES_ENERGY, r, 0)
-                    if adaptive:
-                        g = integrator
-                        error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
-                        ratio = error / (step_control.tol * stepper.size)
-                        if ratio > 1.0:
-                            reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
-                            h *= step_control.factor(ratio)
-                            continue
-                        h_next = min(h * step_control.factor(ratio), step_control.max_step)
-                except _Failure as fail:
-                    if depth < max_step_halvings:
-                        reductions.append((t, h, fail.why))
-                        h /= 2.0
-                        depth += 1
-                        continue
-                    message = (
-                        f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
-                        f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
-                        f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
-                        f"{len(records)}."
-                    )
-                    err = SolverError(message)
-                    err.trajectory = trajectory(False, message)
-                    raise err from None
-                state, energy = tuple(new), T + U + V
-                t_taken = t
-                t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
-                steps.add([t], [t - t_taken], [its], [r])
-                if adaptive:
-                    h = h_next
-                    save_now()  # (a fixed step halved goes on with the halved step: not from a checkpoint)
-                if progress is not None:
-                    progress(t)
-            if wanted[i]:
-                record(t_next, state)
-            i += 1
-            save_now()
+                if wanted[i]:
+                    record(t_next, state)
+                i += 1
+                save_now()
+    except KeyboardInterrupt:
+        message = f"dynamics: interrupted at t = {t:.6g} s. Output instants kept in err.trajectory: {len(records)}."
+        err = Interrupted(message)
+        err.trajectory = trajectory(False, message)
+        raise err from None
     return trajectory()
