@@ -32,6 +32,7 @@ def whole_grid(t_end, step, output_times):
     [
         (1.0, 0.01, []),
         (1.0, 0.01, [0.5]),
+        (0.03, 0.01, [0.0]),  # t = 0 only (it is recorded before the grid)
         (0.987, 0.01, [0.0, 0.005, 0.07, 0.07 + 1e-13, 0.3 - 1e-14, 0.33, 0.987]),  # t_end off the grid
         (0.7, 0.01, [0.0699999999, 0.07000000001, 0.135, 0.275, 0.5]),  # near the stretch cuts (7 steps)
         (0.05, 0.1, [0.02, 0.05]),  # t_end shorter than the step

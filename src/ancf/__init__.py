@@ -18,6 +18,7 @@ __version__ = "0.1.0"
 _API = {
     "ModelError": "ancf.errors",
     "SolverError": "ancf.errors",
+    "rigid_velocity": "ancf.initial",
     "Material": "ancf.model",
     "Section": "ancf.model",
     "Structure": "ancf.model",

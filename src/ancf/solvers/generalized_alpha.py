@@ -24,6 +24,7 @@ from numba import njit
 
 from ancf.assembly import csr_matvec_add
 from ancf.errors import Interrupted, SolverError
+from ancf.initial import constraint_acceleration, constraint_velocity
 from ancf.linalg import factor_and_solve
 from ancf.solution import StepRecord, Trajectory
 from ancf.solvers.newton import (
@@ -256,21 +257,22 @@ class _Stepper:
         if counter is not None:
             counter[0] = perturbed
 
-    def initial_state(self):
-        """q0 at rest with consistent accelerations and multipliers: [[M, C_q^T], [C_q, 0]] [a, lam] = [F, 0]."""
+    def initial_state(self, q: np.ndarray, v: np.ndarray):
+        """The state at q, v with consistent accelerations and multipliers:
+        [[M, C_q^T], [C_q, 0]] [a, lam] = [F_ext - F_int, gamma], gamma = -(C_q v)_q v."""
         s, eq = self.system, self.eq
-        q, n = s.q0, s.n
+        n = s.n
         scale = self.scheme.typical_mass
         R = np.zeros(s.N)
         evaluate(eq, q, q, np.zeros(s.m), scale, 0.0, 1.0, R, R[:0], False, False)  # F_int - F_ext
-        R[n:] = 0.0  # C(q0) = 0 and v = 0: zero right-hand side rows
+        R[n:] = -scale * constraint_acceleration(s, q, v)  # (the constraint rows are scaled)
 
         def assemble(storage):
             storage[:] = eq.mass
             constraint_rows(eq, q, np.zeros(s.m), scale, np.zeros(s.N), storage)
 
         x = -factor_and_solve(self.plan, assemble, R)
-        return q, np.zeros(n), x[:n].copy(), x[:n].copy(), x[n:] * scale
+        return q.copy(), v.copy(), x[:n].copy(), x[:n].copy(), x[n:] * scale
 
     def step(self, q, v, a, aa, lam, h):
         """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
@@ -310,7 +312,7 @@ STRETCH_SECONDS = 0.2  # wall time of a compiled stretch at most: progress shown
 def _close(times: np.ndarray, tolerance: float) -> np.ndarray:
     """Sorted times without the points closer than tolerance to the one before (the first is kept)."""
     times = np.unique(times)
-    return times[np.concatenate([[True], np.diff(times) > tolerance])]
+    return times[np.concatenate([[True], np.diff(times) > tolerance])] if times.size else times
 
 
 def _time_grid(t_end: float, step: float, outputs: np.ndarray, stretch: int = STRETCH):
@@ -318,7 +320,7 @@ def _time_grid(t_end: float, step: float, outputs: np.ndarray, stretch: int = ST
     last, a stretch of about `stretch` steps at a time (so that memory does not grow with the steps).
     Stretches are cut half a step after a multiple: no two points closer than 1e-9 step lie in two."""
     tolerance = 1e-9 * step
-    outputs = _close(outputs[outputs > 0], tolerance) if outputs.size else outputs
+    outputs = _close(outputs[outputs > 0], tolerance)
     last = int(math.floor(t_end / step * (1 + 1e-12)))
     for first in range(0, max(last, 1), stretch):
         end = min(first + stretch, last)
@@ -340,6 +342,23 @@ def _wanted(targets: np.ndarray, outputs: np.ndarray, tolerance: float) -> np.nd
     return np.minimum(np.abs(below - targets), np.abs(above - targets)) <= tolerance
 
 
+def _initial_coordinates(system: System, initial) -> tuple[np.ndarray, np.ndarray]:
+    """(q, v) at t = 0, checked: the reference at rest if initial is None."""
+    if initial is None:
+        return system.q0, np.zeros(system.n)
+    q, v = (np.array(x, dtype=float) for x in initial)
+    if q.shape != (system.n,) or v.shape != (system.n,):
+        raise ValueError(
+            f"initial: q and v must each have the {system.n} reduced coordinates, got {q.shape}, {v.shape}"
+        )
+    if not (np.isfinite(q).all() and np.isfinite(v).all()):
+        raise ValueError("initial: q and v must be finite")
+    gap = max(system.constraint_violation(q), constraint_velocity(system, q, v) / (1.0 + np.abs(v).max()))
+    if gap > 1e-8:
+        raise ValueError(f"initial: the state violates the joints' constraints by {gap:.3g} (C(q) or C_q v)")
+    return q, v
+
+
 def solve_dynamic(
     system: System,
     t_end: float,
@@ -358,8 +377,11 @@ def solve_dynamic(
     checkpoint=None,
     checkpoint_seconds: float = 30.0,
     resume: Checkpoint | None = None,
+    initial=None,
 ) -> Trajectory:
-    """Integrate from rest in the undeformed state to t_end with steps of `step`.
+    """Integrate from t = 0 to t_end with steps of `step`, from rest in the undeformed state or
+    from initial = (q, v): reduced coordinates and velocities (ancf.rigid_velocity for a rigid
+    motion, a StaticSolution's q for a start from equilibrium).
 
     output_times: instants to record (hit exactly); None records every step (and t = 0).
     step_control: adaptive steps with error control, starting from `step`; None: fixed steps.
@@ -388,7 +410,7 @@ def solve_dynamic(
         coordinates=system.n, multipliers=system.m, t_end=t_end, step=step, integrator=integrator, newton=newton,
         outputs=outputs.tolist(), record_every_step=record_every_step, max_step_halvings=max_step_halvings,
         energy_growth=energy_growth, linear_solver=stepper.plan.describe(), step_control=step_control,
-        step_history=step_history,
+        step_history=step_history, initial=None if initial is None else [np.asarray(x).tolist() for x in initial],
     )  # fmt: skip
     if resume is not None and resume.settings != settings:
         changed = sorted(k for k in settings if resume.settings.get(k) != settings[k])
@@ -413,7 +435,7 @@ def solve_dynamic(
         )  # fmt: skip
 
     if resume is None:
-        state = stepper.initial_state()
+        state = stepper.initial_state(*_initial_coordinates(system, initial))
         energy, t, h_next = sum(stepper.energies(state[0], state[1])), 0.0, step
         if record_every_step or np.any(np.abs(outputs) <= 1e-12):
             record(0.0, state)

@@ -1,0 +1,72 @@
+"""Initial velocities: a rigid motion of the whole structure in reduced coordinates, and the
+velocity terms that make a moving start consistent with method C's constraints."""
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg
+
+from ancf.joints import POSITION, SLOPE
+from ancf.system import System
+
+
+def rigid_velocity(system: System, velocity=(0.0, 0.0), angular_velocity: float = 0.0, about=(0.0, 0.0), q=None):
+    """Reduced velocities of the rigid motion v(r) = velocity + angular_velocity x (r - about) of the
+    structure in state q (None: the reference): positions move so, slopes turn at angular_velocity.
+
+    ValueError if supports or other fixed coordinates keep the structure from that motion."""
+    q = system.q0 if q is None else np.asarray(q, dtype=float)
+    cmap, w = system.cmap, float(angular_velocity)
+    rows, cols, values, target, block_of_row = [], [], [], [], []
+    for b in range(cmap.block_name.shape[0]):
+        value = cmap.block_values(q, b)
+        if cmap.block_name[b] == POSITION:
+            wanted = np.asarray(velocity, float) + w * np.array([-(value[1] - about[1]), value[0] - about[0]])
+        elif cmap.block_name[b] == SLOPE:
+            wanted = w * np.array([-value[1], value[0]])
+        else:
+            raise ValueError(f"rigid_velocity: a coordinate block {cmap.block_name[b]!r} is no position or slope")
+        dofs = cmap.dofs[b]
+        for i in range(wanted.shape[0]):
+            for j in np.flatnonzero(dofs >= 0):
+                rows.append(len(target))
+                cols.append(dofs[j])
+                values.append(cmap.T[b][i, j])
+            target.append(wanted[i])
+            block_of_row.append(b)
+    B = sp.csr_matrix((values, (rows, cols)), shape=(len(target), system.n))
+    target = np.array(target)
+    v = scipy.sparse.linalg.spsolve((B.T @ B).tocsc(), B.T @ target)
+    miss = np.abs(B @ v - target)
+    if miss.max(initial=0.0) > 1e-9 * (1.0 + np.abs(target).max(initial=0.0)):
+        x, y = system.mesh.node_xy[cmap.block_node[block_of_row[int(np.argmax(miss))]]]
+        raise ValueError(
+            f"rigid_velocity: the supports keep the structure from this rigid motion (it would move the "
+            f"fixed coordinates at ({x:g}, {y:g}))"
+        )
+    return v
+
+
+def constraint_acceleration(system: System, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """gamma = -(C_q v)_q v, the right-hand side of C_q a = gamma that keeps the constraints at
+    velocities v (by a central difference of C_q v along v; zeros without constraints)."""
+    from ancf.solvers.modal import tangent_and_constraints
+
+    if system.m == 0:
+        return np.zeros(0)
+    scale = np.abs(v).max()
+    if scale == 0.0:
+        return np.zeros(system.m)
+    eps = 1e-6 * (1.0 + np.abs(q).max()) / scale
+    zeros = np.zeros(system.m)
+    ahead = tangent_and_constraints(system, q + eps * v, zeros)[1] @ v
+    behind = tangent_and_constraints(system, q - eps * v, zeros)[1] @ v
+    return -(ahead - behind) / (2.0 * eps)
+
+
+def constraint_velocity(system: System, q: np.ndarray, v: np.ndarray) -> float:
+    """max |C_q v|: how far velocities v are from keeping the constraints (0 without constraints)."""
+    from ancf.solvers.modal import tangent_and_constraints
+
+    if system.m == 0:
+        return 0.0
+    return float(np.abs(tangent_and_constraints(system, q, np.zeros(system.m))[1] @ v).max())
