@@ -22,6 +22,7 @@ This module imports nothing heavy at its top: ancf/__init__ imports it before an
 import os
 import sys
 import time
+import warnings
 from pathlib import Path
 
 NOTICE: str | None = None  # why the kernels are compiled on every run, if they are
@@ -178,7 +179,9 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
     if kind not in ("static", "dynamic"):
         return False
     try:
-        system = System(_gently_loaded(structure), integration)
+        with warnings.catch_warnings():  # the analysis's own System says what it has to say
+            warnings.simplefilter("ignore")
+            system = System(_gently_loaded(structure), integration)
         if kind == "static":
             try:
                 sol = solve_static(system, load_steps=1, newton=newton, max_bisections=0)

@@ -245,7 +245,7 @@ def _clamp(b: _Builder, mesh: Mesh, slopes: list[int]) -> None:
     for s in slopes:
         groups.setdefault(tuple(b.dofs[s]), []).append(s)
     for members in groups.values():
-        d = b.dofs[members[0]]
+        d = b.dofs[members[0]].copy()  # (set_block below replaces the row it would view)
         g0 = np.array([b.q0[i] for i in d[d >= 0]])  # the shared coordinates' reference value: a unit direction
         s_new = b.new([1.0])
         for s in members:

@@ -5,6 +5,7 @@ order of ancf.elements.ELEMENT_TYPES (an empty group for a type the structure do
 that compiled code sees the same groups for every structure.
 """
 
+import warnings
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -17,6 +18,13 @@ from ancf.elements import ELEMENT_TYPES
 from ancf.elements.base import ElementType
 from ancf.errors import ModelError
 from ancf.model import Structure
+
+ROUND_OFF_LIMIT = 1e-7  # largest round-off of the coordinates, relative to the shortest element
+SHORTEST_MEMBER = 1e-6  # shortest member, relative to the structure's extent
+
+
+class GeometryWarning(UserWarning):
+    """Geometry that is allowed but may not be what was meant (members crossing without a joint)."""
 
 
 @dataclass(frozen=True)
@@ -82,14 +90,29 @@ class Mesh:
     def _node_tree(self) -> cKDTree:
         return cKDTree(self.node_xy)
 
+    @cached_property
+    def _box(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.node_xy.min(axis=0) - self.tolerance, self.node_xy.max(axis=0) + self.tolerance
+
+    def _near(self, xy: np.ndarray) -> bool:
+        """Whether xy lies in the mesh's bounding box (the trees' distances overflow for points far off)."""
+        low, high = self._box
+        return bool(np.all((low <= xy) & (xy <= high)))
+
     def find_point(self, xy) -> int | None:
         """Index of the member end point at xy, or None."""
-        d, i = self._point_tree.query(np.asarray(xy, dtype=float))
+        xy = np.asarray(xy, dtype=float)
+        if not self._near(xy):
+            return None
+        d, i = self._point_tree.query(xy)
         return int(i) if d <= self.tolerance else None
 
     def find_nodes(self, xy) -> list[int]:
         """All mesh nodes at xy (several at a joint, one inside a member, none elsewhere)."""
-        return sorted(int(i) for i in self._node_tree.query_ball_point(np.asarray(xy, dtype=float), self.tolerance))
+        xy = np.asarray(xy, dtype=float)
+        if not self._near(xy):
+            return []
+        return sorted(int(i) for i in self._node_tree.query_ball_point(xy, self.tolerance))
 
     def member_elements_at(self, member: int, s) -> tuple[np.ndarray, np.ndarray]:
         """Element indices and xi in [0, 1] at arc lengths s (array) of a member."""
@@ -105,9 +128,90 @@ class Mesh:
 
 
 def _tolerance(structure: Structure) -> float:
-    ends = np.array([m.start + m.end for m in structure.members])
-    lengths = np.array([m.length for m in structure.members])
-    return 1e-9 * max(np.abs(ends).max(), lengths.max())
+    """Distance below which two member ends are one point: 1e-9 of the structure's extent, and at least
+    a few units in the last place of its coordinates, so that a frame far from the origin (at survey
+    coordinates, say) joins exactly as at the origin."""
+    ends = np.array([m.start + m.end for m in structure.members]).reshape(-1, 2)
+    return max(1e-9 * np.ptp(ends, axis=0).max(), 16 * float(np.spacing(np.abs(ends).max())))
+
+
+def _check_scales(structure: Structure) -> None:
+    """Refuse members too short for the structure they are in, and coordinates too far from the
+    origin for its elements: the equations are then lost in round-off."""
+    members = structure.members
+    ends = np.array([m.start + m.end for m in members]).reshape(-1, 2)
+    far = float(np.abs(ends).max())
+    shortest = min(members, key=lambda m: m.length / m.elements)
+    if np.spacing(far) > ROUND_OFF_LIMIT * shortest.length / shortest.elements:
+        raise ModelError(
+            f"coordinates up to {far:g} m carry a round-off of {np.spacing(far):.2g} m, too coarse for the "
+            f"{shortest.length / shortest.elements:.3g} m elements of member {shortest.name!r}: "
+            "put the origin near the structure"
+        )
+    extent = float(np.ptp(ends, axis=0).max())
+    for m in members:
+        if m.length < SHORTEST_MEMBER * extent:
+            raise ModelError(
+                f"member {m.name!r} is {m.length:.3g} m long, under {SHORTEST_MEMBER:g} of the structure's "
+                f"extent ({extent:.3g} m): too short to be solved with the rest"
+            )
+
+
+def _member_pairs(start: np.ndarray, end: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs of members (i < j) whose bounding boxes (grown by tol) overlap: a sweep along the
+    axis of the larger extent, so that a long row of members costs about linear time."""
+    lo, hi = np.minimum(start, end) - tol, np.maximum(start, end) + tol
+    axis = int(np.argmax(np.ptp(np.concatenate([lo, hi]), axis=0)))
+    order = np.argsort(lo[:, axis], kind="stable")
+    lo, hi = lo[order], hi[order]
+    last = np.searchsorted(lo[:, axis], hi[:, axis], side="right")  # members k < last[i] start before i ends
+    counts = np.maximum(last - np.arange(len(order)) - 1, 0)
+    i = np.repeat(np.arange(len(order)), counts)
+    j = i + 1 + np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    other = 1 - axis
+    touch = (lo[j, other] <= hi[i, other]) & (lo[i, other] <= hi[j, other])
+    a, b = order[i[touch]], order[j[touch]]
+    return np.minimum(a, b), np.maximum(a, b)
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def _check_overlaps(structure: Structure, tol: float) -> None:
+    """Refuse identical and overlapping collinear members; warn of members that cross or touch away
+    from their ends, where nothing joins them (a crossing may be intended: a bridge over a member)."""
+    members = structure.members
+    start = np.array([m.start for m in members], dtype=float)
+    end = np.array([m.end for m in members], dtype=float)
+    i, j = _member_pairs(start, end, tol)
+    a0, b0, da, db = start[i], start[j], end[i] - start[i], end[j] - start[j]
+    la, lb = np.linalg.norm(da, axis=1), np.linalg.norm(db, axis=1)
+    ua = da / la[:, None]
+    offsets = np.abs([_cross(ua, b0 - a0), _cross(ua, b0 + db - a0)]).max(axis=0)
+    along = np.sort([np.einsum("ij,ij->i", ua, b0 - a0), np.einsum("ij,ij->i", ua, b0 + db - a0)], axis=0)
+    overlap = np.minimum(la, along[1]) - np.maximum(0.0, along[0])
+    for k in np.flatnonzero((offsets <= tol) & (overlap > tol)):
+        first, second = members[i[k]], members[j[k]]
+        same = abs(overlap[k] - la[k]) <= tol and abs(la[k] - lb[k]) <= tol
+        what = "are the same member twice" if same else f"overlap along {overlap[k]:.3g} m"
+        raise ModelError(f"members {first.name!r} and {second.name!r} {what}: each stretch of a frame is one member")
+    denominator = _cross(da, db)
+    crossing = np.abs(denominator) > tol * (la + lb)  # not parallel
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s, t = _cross(b0 - a0, db) / denominator, _cross(b0 - a0, da) / denominator
+    inside_a = (s >= -tol / la) & (s <= 1 + tol / la)
+    inside_b = (t >= -tol / lb) & (t <= 1 + tol / lb)
+    at_end_a = (np.abs(s) <= tol / la) | (np.abs(1 - s) <= tol / la)
+    at_end_b = (np.abs(t) <= tol / lb) | (np.abs(1 - t) <= tol / lb)
+    for k in np.flatnonzero(crossing & inside_a & inside_b & ~(at_end_a & at_end_b)):
+        x, y = a0[k] + s[k] * da[k]
+        warnings.warn(
+            f"members {members[i[k]].name!r} and {members[j[k]].name!r} cross at ({x:.6g}, {y:.6g}), "
+            "where they are not joined (a joint needs both to end there)",
+            GeometryWarning,
+            stacklevel=4,
+        )
 
 
 def _meet(end_xy: np.ndarray, tol: float, order: np.ndarray) -> np.ndarray:
@@ -129,7 +233,9 @@ def build_mesh(structure: Structure) -> Mesh:
     members = structure.members
     if not members:
         raise ModelError("the structure has no members")
+    _check_scales(structure)
     tol = _tolerance(structure)
+    _check_overlaps(structure, tol)
     types = list(ELEMENT_TYPES.values())
     per_node = np.array([m.element_type.nodes - 1 for m in members])  # nodes added per element
     elements = np.array([m.elements for m in members])

@@ -33,6 +33,23 @@ def _vector(value, what: str) -> tuple[float, float]:
     return (x, y)
 
 
+def check_name(name: str) -> str:
+    """A name of a member, section or material: 1 to 100 printable characters, without '/' or '\\',
+    and not '.' or '..', since a member's name is an HDF5 group of the results and appears in files."""
+    if (
+        not name.strip()
+        or len(name) > 100
+        or not name.isprintable()
+        or name in (".", "..")
+        or any(c in name for c in "/\\")
+    ):
+        raise ModelError(
+            "a name must be 1 to 100 printable characters without '/' or '\\', and not '.' or '..' "
+            f"(it names an HDF5 group), got {name!r}"
+        )
+    return name
+
+
 @dataclass(frozen=True)
 class Material:
     """Linear elastic material: Young's modulus E [Pa] and density [kg/m^3]."""
@@ -62,7 +79,8 @@ class Section:
         """Rectangular section b x H: A = bH, I = bH^3/12."""
         b = _positive(width, "section width")
         h = _positive(height, "section height")
-        return cls(b * h, b * h**3 / 12.0)
+        A = _positive(b * h, "section area A = width x height")  # 0 or inf where the product under- or overflows
+        return cls(A, _positive(b * h * h * h / 12.0, "section inertia I = width x height^3 / 12"))
 
 
 @dataclass(frozen=True)
@@ -180,6 +198,10 @@ class Structure:
         height, the material as E, density."""
         name = str(name)
         where = f"member {name!r}"
+        try:
+            check_name(name)
+        except ModelError as err:
+            raise ModelError(f"{where}: {err}") from None
         if name in self._names():
             raise ModelError(f"{where}: a member of that name already exists")
         try:
@@ -208,6 +230,12 @@ class Structure:
         member = Member(name, start, end, section, material, int(elements), kind, bool(lumped_mass))
         if member.length <= 1e-12 * max(1.0, *map(abs, start + end)):
             raise ModelError(f"{where}: zero length (start and end are both {start})")
+        if not math.isfinite(member.length):
+            raise ModelError(f"{where}: its length from {start} to {end} overflows")
+        products = {"E A": member.EA, "density A": member.rho_A} | ({"E I": member.EI} if section.I else {})
+        for what, value in products.items():
+            if not 0.0 < value < math.inf:
+                raise ModelError(f"{where}: {what} = {value!r} is beyond floating point (0 or overflowing)")
         names = self._names()
         names[name] = len(self.members)
         self.members.append(member)

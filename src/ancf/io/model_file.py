@@ -3,24 +3,49 @@
 The format is documented in docs/model-file.md. Every problem in a file raises one ModelError
 that names the file, the key path (``members[1].elements``, counted from 0) and the problem;
 the checks of the model itself are those of ancf.model and ancf.System, wrapped with the path.
+Values are checked against the ranges of real structures (PLAUSIBLE), and sizes and memory against
+limits, before anything large is allocated: a bad file fails at once, never after minutes.
 """
 
 import difflib
 import math
+import os
+import reprlib
 import tomllib
+import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import ClassVar
 
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
-from ancf.model import MEMBER_KINDS, Material, Section, Structure
+from ancf.mesh import GeometryWarning, build_mesh
+from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
 from ancf.solvers.generalized_alpha import GeneralizedAlpha
 from ancf.solvers.newton import Newton
 from ancf.solvers.static import STATIC_NEWTON
 from ancf.system import System
 
 _REQUIRED = object()
+
+# Values outside these ranges (SI units) describe no structure, and make its equations singular
+# in floating point: a file giving one is refused, naming the key.
+PLAUSIBLE = {
+    "E": (1.0, 1e14, "Pa"),  # from gels to ten times diamond
+    "density": (1e-3, 1e6, "kg/m^3"),  # from a thousandth of air's to fifty times osmium's
+    "width": (1e-7, 1e3, "m"),
+    "height": (1e-7, 1e3, "m"),
+    "A": (1e-14, 1e6, "m^2"),
+    "I": (1e-28, 1e12, "m^4"),
+    "length": (1e-6, 1e5, "m"),  # of a member
+}
+MAX_COORDINATES = 10**6  # of a mesh: about 0.7 GB and seconds to set up, far beyond planar frames' needs
+MAX_LOAD_STEPS = 10**5
+MAX_ITERATIONS = 1000  # Newton iterations of one solve
+BYTES_PER_COORDINATE = 700  # measured: memory to set up a System (sparse pattern, element arrays)
+BYTES_PER_STEP = 200  # the time grid and the step record of a dynamic run
+BYTES_PER_STATE = 64  # per coordinate of a recorded instant: q, v, a and multipliers, kept and copied
+SAME_INSTANT = 1e-9  # output instants closer than this times the step are one (as in the solver's time grid)
 
 
 @dataclass(frozen=True)
@@ -166,7 +191,7 @@ class _Invalid(Exception):
 def _describe(value) -> str:
     kinds = {bool: "a boolean", int: "an integer", float: "a number", str: "a string", list: "an array"}
     kind = kinds.get(type(value), "a table" if isinstance(value, dict) else type(value).__name__)
-    return f"{kind} ({value!r})" if not isinstance(value, dict) else kind
+    return f"{kind} ({reprlib.repr(value)})" if not isinstance(value, dict) else kind
 
 
 def _string(value) -> str:
@@ -176,9 +201,23 @@ def _string(value) -> str:
 
 
 def _name(value) -> str:
+    try:
+        return check_name(_string(value))
+    except ModelError as err:
+        raise _Invalid(str(err)) from None
+
+
+def _line(value) -> str:
     value = _string(value)
-    if not value.strip() or "/" in value:
-        raise _Invalid(f"must be a non-empty name without '/', got {value!r}")
+    if not value.isprintable():
+        raise _Invalid(f"must be one line of printable characters, got {value!r}")
+    return value
+
+
+def _text(value) -> str:
+    value = _string(value)
+    if not value.replace("\n", " ").replace("\t", " ").isprintable():
+        raise _Invalid(f"must be printable text (lines and tabs allowed), got {reprlib.repr(value)}")
     return value
 
 
@@ -186,6 +225,13 @@ def _number(value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _Invalid(f"must be a number, got {_describe(value)}")
     return float(value)
+
+
+def _finite(value) -> float:
+    value = _number(value)
+    if not math.isfinite(value):
+        raise _Invalid(f"must be a finite number, got {value!r}")
+    return value
 
 
 def _positive(value) -> float:
@@ -215,16 +261,32 @@ def _pair(value) -> tuple[float, float]:
     return (x, y)
 
 
-def _numbers(value) -> list[float]:
+def _finite_numbers(value) -> list[float]:
     if not isinstance(value, list):
         raise _Invalid(f"must be an array of numbers, got {_describe(value)}")
-    return [_number(v) for v in value]
+    return [_finite(v) for v in value]
 
 
 def _strings(value) -> list[str]:
     if not isinstance(value, list):
         raise _Invalid(f"must be an array of strings, got {_describe(value)}")
     return [_string(v) for v in value]
+
+
+def _at_most(limit: int, why: str):
+    """A check of counts from 1 to limit."""
+
+    def check(value):
+        value = _count(value)
+        if value > limit:
+            raise _Invalid(f"{value} is more than {limit} ({why})")
+        return value
+
+    return check
+
+
+_load_steps = _at_most(MAX_LOAD_STEPS, "each is a Newton solve")
+_iterations = _at_most(MAX_ITERATIONS, "Newton converges in a few iterations or not at all")
 
 
 def _one_of(*choices):
@@ -257,27 +319,45 @@ def _named(tables: list[_Table], read) -> dict[str, object]:
     return out
 
 
+def _plausible(t: _Table, key: str | None, value: float | None, quantity: str | None = None) -> None:
+    """Refuse a value outside the PLAUSIBLE range of `quantity` (default: key); the error names key
+    (None: the table)."""
+    quantity = quantity or key
+    low, high, unit = PLAUSIBLE[quantity]
+    if value is not None and not low <= value <= high:
+        raise t.error(
+            key, f"{quantity} = {value:g} {unit} is outside [{low:g}, {high:g}] {unit}, the range of real structures"
+        )
+
+
 def _material(t: _Table) -> Material:
     t.allow("name", "E", "density")
     E, density = t.get("E", _number, _REQUIRED), t.get("density", _number, _REQUIRED)
-    return _wrapped(t, None, Material, E=E, density=density)
+    material = _wrapped(t, None, Material, E=E, density=density)
+    _plausible(t, "E", E)
+    _plausible(t, "density", density)
+    return material
 
 
 def _section(t: _Table) -> Section:
     t.allow("name", "width", "height", "A", "I")
-    width, height = t.get("width", _number), t.get("height", _number)
-    A, I = t.get("A", _number), t.get("I", _number)  # noqa: E741
+    given = {key: t.get(key, _number) for key in ("width", "height", "A", "I")}
+    width, height, A, I = given.values()  # noqa: E741
     if width is not None and height is not None and A is None and I is None:
-        return _wrapped(t, None, Section.rectangle, width, height)
-    if A is not None and width is None and height is None:
-        return _wrapped(t, None, Section, A, 0.0 if I is None else I)
-    raise t.error(None, "give either width and height (a rectangle) or A and I (A alone for bars)")
+        section = _wrapped(t, None, Section.rectangle, width, height)
+    elif A is not None and width is None and height is None:
+        section = _wrapped(t, None, Section, A, 0.0 if I is None else I)
+    else:
+        raise t.error(None, "give either width and height (a rectangle) or A and I (A alone for bars)")
+    for key, value in given.items():
+        _plausible(t, key, value)
+    return section
 
 
 def _member_end(t: _Table, start: tuple[float, float]) -> tuple[float, float]:
     """The end point: `end`, or `length` and `angle` (degrees from +x, counter-clockwise)."""
     end = t.get("end", _pair)
-    length, angle = t.get("length", _positive), t.get("angle", _number)
+    length, angle = t.get("length", _positive), t.get("angle", _finite)
     if end is not None and length is None and angle is None:
         return end
     if end is None and length is not None and angle is not None:
@@ -306,7 +386,10 @@ def _add_member(structure: Structure, t: _Table, sections: dict, materials: dict
     elements = t.get("elements", _integer, _REQUIRED)
     kind = t.get("kind", _one_of(*MEMBER_KINDS), "beam")
     lumped = t.get("lumped_mass", _boolean, False)
-    _wrapped(t, None, structure.add_member, name, start, end, elements=elements, kind=kind, lumped_mass=lumped, **refs)
+    member = _wrapped(
+        t, None, structure.add_member, name, start, end, elements=elements, kind=kind, lumped_mass=lumped, **refs
+    )
+    _plausible(t, None, member.length, "length")
 
 
 def _add_loads(structure: Structure, loads: _Table) -> None:
@@ -344,32 +427,118 @@ def _fill(structure: Structure, root: _Table) -> Structure:
     return structure
 
 
+def _bytes(size: float) -> str:
+    """A size in bytes for people: 373 GiB."""
+    units = ["B", "KiB", "MiB", "GiB", "TiB"]
+    while size >= 1024 and len(units) > 1:
+        size /= 1024
+        units.pop(0)
+    return f"{size:.3g} {units[0]}"
+
+
+def _memory() -> int:
+    """This machine's memory in bytes (16 GiB where the system does not say)."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 16 * 2**30
+
+
+def _check_size(members: list[_Table], structure: Structure) -> None:
+    """Refuse a mesh of more than MAX_COORDINATES coordinates before anything is allocated, naming the
+    member with the most elements."""
+    per_member = [
+        (m.elements * (m.element_type.nodes - 1) + 1) * m.element_type.node_coordinates for m in structure.members
+    ]
+    total = sum(per_member)
+    if total > MAX_COORDINATES:
+        t = members[max(range(len(per_member)), key=per_member.__getitem__)]
+        raise t.error(
+            "elements",
+            f"{t.data['elements']} elements make {total:.3g} coordinates in all, which would need about "
+            f"{_bytes(total * BYTES_PER_COORDINATE)} to set up; at most {MAX_COORDINATES:g} are allowed",
+        )
+
+
 def _culprit(structure: Structure, integration: str) -> str:
-    """Key path of the first joint, support or point load that makes System() fail ('' if none)."""
-    partial = replace(structure, joints=[], supports=[], point_loads=[])
-    for attr, path in (("joints", "joints"), ("supports", "supports"), ("point_loads", "loads.point")):
-        items = getattr(structure, attr)
-        for i in range(len(items)):
-            partial = replace(partial, **{attr: items[: i + 1]})
+    """Key path of the first member, joint, support or point load that makes System() fail ('' if none)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the full structure's build has given them
+        bare = replace(structure, joints=[], supports=[], point_loads=[], distributed_loads=[])
+        for i in range(len(structure.members)):
             try:
-                System(partial, integration)
+                build_mesh(replace(bare, members=structure.members[: i + 1]))
             except ModelError:
-                return f"{path}[{i}]"
+                return f"members[{i}]"
+        partial = replace(structure, joints=[], supports=[], point_loads=[])
+        for attr, path in (("joints", "joints"), ("supports", "supports"), ("point_loads", "loads.point")):
+            items = getattr(structure, attr)
+            for i in range(len(items)):
+                partial = replace(partial, **{attr: items[: i + 1]})
+                try:
+                    System(partial, integration)
+                except ModelError:
+                    return f"{path}[{i}]"
     return ""
 
 
 def _system(file: Path, structure: Structure, integration: str) -> System:
-    """The System; a ModelError from building it is given the key path of the item that caused it."""
-    try:
-        return System(structure, integration)
-    except ModelError as err:
-        raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
+    """The System; a ModelError from building it is given the key path of the item that caused it,
+    a warning about the geometry the file's name."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GeometryWarning)
+        try:
+            system = System(structure, integration)
+        except ModelError as err:
+            raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
+    for w in caught:
+        message = f"{file}: {w.message}" if issubclass(w.category, GeometryWarning) else w.message
+        warnings.warn_explicit(message, w.category, w.filename, w.lineno)
+    return system
 
 
-def _output_times(t: _Table, t_end: float) -> tuple[float, ...] | None:
-    times, every = t.get("output_times", _numbers), t.get("output_every", _positive)
+def _check_joint_entries(joints: list[_Table], system: System) -> None:
+    """Refuse a second [[joints]] entry for a point (one method would silently win)."""
+    first: dict[int, int] = {}
+    for i, (t, joint) in enumerate(zip(joints, system.structure.joints)):
+        p = system.mesh.find_point(joint.point)
+        if p in first:
+            other = system.structure.joints[first[p]]
+            raise t.error(
+                None,
+                f"the joint at {other.point} is already given by joints[{first[p]}] (method {other.method!r}, "
+                f"here {joint.method!r}): give each joint once",
+            )
+        first[p] = i
+
+
+def _check_memory(t: _Table, t_end: float, step: float, instants: float, recorded: str, coordinates: int) -> None:
+    """Refuse a dynamic run whose time grid and recorded states would not fit in this machine's memory."""
+    steps = t_end / step
+    need = BYTES_PER_STEP * steps + BYTES_PER_STATE * coordinates * instants
+    if need > _memory():
+        raise t.error(
+            "step",
+            f"the step {step:g} s gives {steps:.3g} steps to t_end = {t_end:g} s, {recorded}: that would need "
+            f"about {_bytes(need)} of memory, and this machine has {_bytes(_memory())}",
+        )
+
+
+def _output_times(t: _Table, t_end: float, step: float, coordinates: int) -> tuple[float, ...] | None:
+    """The output instants (None: every step), checked; the run's memory is checked before they are built."""
+    times, every = t.get("output_times", _finite_numbers), t.get("output_every", _positive)
     if times is not None and every is not None:
         raise t.error("output_every", "give output_times or output_every, not both")
+    if every is not None and every < step:
+        raise t.error("output_every", f"{every:g} s is shorter than the step {step:g} s; leave it out for every step")
+    if times is not None:
+        instants, recorded = len(times), f"{len(times)} output instants"
+    elif every is not None:
+        instants = t_end / every + 1
+        recorded = f"{instants:.3g} output instants"
+    else:
+        instants, recorded = t_end / step + 1, "each of them recorded"
+    _check_memory(t, t_end, step, instants, recorded, coordinates)
     if every is not None:
         return tuple(k * every for k in range(int(math.floor(t_end / every * (1 + 1e-12))) + 1))
     if times is None:
@@ -381,6 +550,12 @@ def _output_times(t: _Table, t_end: float) -> tuple[float, ...] | None:
             raise t.error(f"output_times[{i}]", f"the instant {ti} is outside [0, t_end = {t_end}]")
         if i and ti <= times[i - 1]:
             raise t.error(f"output_times[{i}]", f"instants must increase, but {ti} follows {times[i - 1]}")
+        if i and ti - times[i - 1] <= SAME_INSTANT * step:
+            raise t.error(
+                f"output_times[{i}]",
+                f"the instant {ti!r} is {ti - times[i - 1]:.2g} s after {times[i - 1]!r}, too close to be another: "
+                f"instants less than {SAME_INSTANT:g} of the step apart are one",
+            )
     return tuple(times)
 
 
@@ -392,12 +567,12 @@ def _static(t: _Table, *extra: str) -> StaticAnalysis:
         STATIC_NEWTON,
         rtol=t.get("newton_rtol", _positive, d.rtol),
         xtol=t.get("newton_xtol", _positive, d.xtol),
-        max_iterations=t.get("max_iterations", _count, d.max_iterations),
+        max_iterations=t.get("max_iterations", _iterations, d.max_iterations),
     )
-    return StaticAnalysis(load_steps=t.get("load_steps", _count, StaticAnalysis.load_steps), newton=newton)
+    return StaticAnalysis(load_steps=t.get("load_steps", _load_steps, StaticAnalysis.load_steps), newton=newton)
 
 
-def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
+def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
     kind = t.get("type", _one_of("static", "dynamic", "modal"), "static")
     if kind == "static":
         return _static(t)
@@ -406,7 +581,11 @@ def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
         static = _static(t, "modes", "about") if about == "static" else StaticAnalysis()
         if about == "reference":
             t.allow("type", "modes", "about")
-        return ModalAnalysis(modes=t.get("modes", _count, None), about=about, static=static)
+        modes = t.get("modes", _count, None)
+        free = system.n - system.m
+        if modes is not None and modes > free:
+            raise t.error("modes", f"{modes} modes asked, the structure has {free} degrees of freedom")
+        return ModalAnalysis(modes=modes or min(10, free), about=about, static=static)
     d = Newton()
     t.allow(
         "type",
@@ -422,14 +601,14 @@ def _analysis(t: _Table) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
     t_end, step = t.get("t_end", _positive, _REQUIRED), t.get("step", _positive, _REQUIRED)
     if step > t_end:
         raise t.error("step", f"the time step {step} is longer than t_end = {t_end}")
-    rho_inf = t.get("rho_inf", _number, GeneralizedAlpha.rho_inf)
+    rho_inf = t.get("rho_inf", _finite, GeneralizedAlpha.rho_inf)
     newton = Newton(
         rtol=t.get("newton_rtol", _positive, d.rtol),
         xtol=t.get("newton_xtol", _positive, d.xtol),
-        max_iterations=t.get("max_iterations", _count, d.max_iterations),
+        max_iterations=t.get("max_iterations", _iterations, d.max_iterations),
     )
     integrator = _wrapped(t, "rho_inf", GeneralizedAlpha, rho_inf=rho_inf)
-    return DynamicAnalysis(t_end, step, integrator, newton, _output_times(t, t_end))
+    return DynamicAnalysis(t_end, step, integrator, newton, _output_times(t, t_end, step, system.N))
 
 
 def read_model(path) -> Model:
@@ -443,22 +622,19 @@ def read_model(path) -> Model:
         data = tomllib.loads(source)
     except tomllib.TOMLDecodeError as err:
         raise ModelError(f"{path}: not valid TOML: {err}") from None
+    except RecursionError:
+        raise ModelError(f"{path}: arrays or tables nested too deeply") from None
     root = _Table(data, "", path)
     root.allow("model", "materials", "sections", "members", "joints", "supports", "loads", "analysis")
     model = root.table("model")
     model.allow("name", "description", "integration", "joint_method")
-    name = model.get("name", _string, path.stem)
-    description = model.get("description", _string, "")
+    name = model.get("name", _line, path.stem)
+    description = model.get("description", _text, "")
     integration = model.get("integration", _one_of(*ELEMENT_TYPES["beam"].integrations), "lobatto")
     joint_method = model.get("joint_method", _string, Structure.joint_method)
     structure = _fill(_wrapped(model, "joint_method", Structure, joint_method=joint_method), root)
-    analysis = _analysis(root.table("analysis"))
+    _check_size(root.tables("members"), structure)
     system = _system(path, structure, integration)
-    if analysis.kind == "modal":
-        free = system.n - system.m
-        if analysis.modes is not None and analysis.modes > free:
-            raise ModelError(
-                f"{path}: analysis.modes: {analysis.modes} modes asked, the structure has {free} degrees of freedom"
-            )
-        analysis = replace(analysis, modes=analysis.modes or min(10, free))
+    _check_joint_entries(root.tables("joints"), system)
+    analysis = _analysis(root.table("analysis"), system)
     return Model(path, source, name, description, structure, system, analysis)
