@@ -13,8 +13,8 @@ SOURCE = "[model]\nname = 'stepped'\n"
 
 def test_a_run_resumed_from_its_file_ends_as_the_whole_run(tmp_path):
     system = ancf.System(stepped_beam("constraint", 0.004, 4))
-    path = checkpoint_path(tmp_path / "out")
-    assert path == tmp_path / ".out.checkpoint"
+    path = checkpoint_path(tmp_path)
+    assert path == tmp_path / ".ancf-checkpoint"
     written = []
 
     def keep(checkpoint):
@@ -26,14 +26,14 @@ def test_a_run_resumed_from_its_file_ends_as_the_whole_run(tmp_path):
     outputs = [0.1, 0.2, 0.3, 0.5]
     with pytest.raises(KeyboardInterrupt):
         ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs, checkpoint=keep, checkpoint_seconds=0.0)
-    assert sorted(p.name for p in tmp_path.iterdir()) == [".out.checkpoint"]  # no partial file left
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".ancf-checkpoint"]  # no partial file left
     resumed = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs, resume=load_checkpoint(path, SOURCE))
     whole = ancf.solve_dynamic(system, 0.5, 1e-2, output_times=outputs)
     assert np.array_equal(resumed.q, whole.q) and np.array_equal(resumed.t, whole.t)
 
 
 def test_a_checkpoint_of_another_model_or_no_checkpoint_is_refused(tmp_path):
-    path = tmp_path / ".out.checkpoint"
+    path = checkpoint_path(tmp_path)
     with pytest.raises(ModelError, match="no checkpoint"):
         load_checkpoint(path, SOURCE)
     path.write_bytes(b"not a pickle")

@@ -265,13 +265,15 @@ def test_a_failed_run_leaves_the_earlier_results_as_they_were(tmp_path):
     assert sorted(p.name for p in (out / "vtk").iterdir()) == ["joints_0000.vtp", "shape_0000.vtp"]
     failed = ancf_cli("run", failing_model(tmp_path), "--out", out)
     assert_clean_error(failed, 1, "ancf: solver failed: statics: the load step", "load_steps")
-    assert failed.stderr.strip().endswith(f"No results were written; the earlier {out} is left as it was")
+    assert failed.stderr.strip().endswith(
+        f"No results were written (a static analysis has no partial results); the earlier {out} is left as it was"
+    )
     assert snapshot(out) == before
     bad = edited(L_FRAME, tmp_path, ("kind = ", "knd = "), name="bad.toml")
     assert_clean_error(ancf_cli("run", bad, "--out", out), 2, "supports[0].knd")
     assert snapshot(out) == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml", "failing.toml", "results"]
-    # a successful run replaces the directory as a whole
+    # a successful run replaces the files of the earlier one
     again = ancf_cli("run", STEPPED, "--out", out, "--t-end", "0.03", "-q")
     assert again.returncode == 0 and snapshot(out).keys() == before.keys()
     third = ancf_cli("run", L_FRAME, "--out", out, "-q")
@@ -425,22 +427,41 @@ def test_a_failed_dynamic_solve_says_what_err_trajectory_keeps(tmp_path, output_
     assert message.endswith(f"Output instants kept in err.trajectory: {kept}.")
 
 
-def test_a_failed_run_says_that_it_wrote_nothing(tmp_path):
+def test_a_failed_dynamic_run_says_that_it_wrote_nothing_when_no_instant_was_reached(tmp_path):
     model, out = failing_dynamic_model(tmp_path), tmp_path / "results"
     proc = ancf_cli("run", model, "--out", out)
     assert_clean_error(
         proc,
         1,
         "ancf: solver failed: dynamics: Newton failed at t = 0 s",
-        f"No results were written; {out} was not created",
+        f"No results were written (no output instant was reached); {out} was not created",
     )
     assert "kept" not in proc.stderr and "err.trajectory" not in proc.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["failing_dynamic.toml"]
     assert ancf_cli("run", STEPPED, "--out", out, "--t-end", "0.02", "-q").returncode == 0
     before = snapshot(out)
     proc = ancf_cli("run", model, "--out", out)
-    assert_clean_error(proc, 1, f"No results were written; the earlier {out} is left as it was")
+    assert_clean_error(proc, 1, f"No results were written (no output instant was reached); the earlier {out} is left")
     assert snapshot(out) == before
+
+
+def test_a_failed_dynamic_run_writes_the_instants_it_reached_marked_incomplete(tmp_path):
+    model, out = failing_dynamic_model(tmp_path, "[0.0, 0.6, 2.5]"), tmp_path / "results"
+    proc = ancf_cli("run", model, "--out", out)
+    assert_clean_error(
+        proc,
+        1,
+        "ancf: solver failed: dynamics: Newton failed at t = 0 s",
+        f'Wrote the 1 output instant up to t = 0 s to {out}/, marked incomplete ("complete": false in summary.json)',
+    )
+    assert "kept" not in proc.stderr and "err.trajectory" not in proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["complete"] is False and summary["error"].startswith("solver failed: dynamics: Newton failed")
+    assert [o["time"] for o in summary["outputs"]] == [0.0]
+    with h5py.File(out / "results.h5") as f:
+        assert f["time"][:].tolist() == [0.0]
+    complete = ancf_cli("run", STEPPED, "--out", out, "--t-end", "0.02", "-q")
+    assert complete.returncode == 0 and json.loads((out / "summary.json").read_text())["complete"] is True
 
 
 def test_the_run_reports_compiling_apart_from_the_analysis(static_run, tmp_path):
@@ -661,3 +682,57 @@ def test_the_licence_is_an_spdx_expression():
     assert project["license"] == "BSD-3-Clause" and project["license-files"] == ["LICENSE"]
     assert (ROOT / "LICENSE").read_text().startswith("BSD 3-Clause License")
     assert "setuptools>=77" in pyproject["build-system"]["requires"]  # the first to read these fields
+
+
+PULLED_ROD = """
+[[materials]]
+name = "rubbery"
+E = 1.0e9
+density = 1000.0
+
+[[sections]]
+name = "S"
+width = 0.01
+height = 0.01
+
+[[members]]
+name = "rod"
+start = [0.0, 0.0]
+end = [1.0, 0.0]
+section = "S"
+material = "rubbery"
+elements = 2
+
+[[supports]]
+point = [0.0, 0.0]
+kind = "clamped"
+
+[[loads.point]]
+point = [1.0, 0.0]
+force = [2000.0, 0.0]
+
+[analysis]
+type = "static"
+load_steps = 4
+"""
+
+
+def test_warnings_are_told_on_stderr_and_kept_in_the_summary(tmp_path):
+    """A rod pulled to 2 % strain: the run works (exit 0) but beyond the linear material's range; a
+    member crossing another without a joint is allowed, and told."""
+    path = tmp_path / "rod.toml"
+    path.write_text(PULLED_ROD)
+    proc = ancf_cli("run", path, "--out", tmp_path / "rod", "-q")
+    assert proc.returncode == 0, proc.stderr
+    told = [line for line in without_compiling(proc.stderr) if line.startswith("ancf: warning: ")]
+    assert len(told) == 1 and "member rod: axial strain 0.0196" in told[0] and "beyond 1%" in told[0], proc.stderr
+    summary = json.loads((tmp_path / "rod" / "summary.json").read_text())
+    assert [f"ancf: warning: {w}" for w in summary["warnings"]] == told
+    tie = 'name = "tie"\nstart = [0.5, -0.2]\nend = [0.5, 0.2]\nsection = "S"\nmaterial = "rubbery"\nelements = 2\n'
+    held = '[[supports]]\npoint = [0.5, -0.2]\nkind = "clamped"\n\n[[supports]]\npoint = [0.5, 0.2]\nkind = "pinned"\n'
+    crossing = PULLED_ROD.replace("[[supports]]", f"[[members]]\n{tie}\n{held}\n[[supports]]", 1)
+    path.write_text(crossing.replace("2000.0", "20.0"))
+    proc = ancf_cli("run", path, "--out", tmp_path / "crossing", "-q")
+    assert proc.returncode == 0, proc.stderr
+    assert any("'rod' and 'tie' cross at (0.5, 0)" in line for line in without_compiling(proc.stderr)), proc.stderr
+    assert "GeometryWarning" not in proc.stderr

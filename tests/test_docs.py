@@ -9,7 +9,11 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 USER_FILES = sorted(
     [ROOT / "README.md", ROOT / "CHANGELOG.md", *ROOT.glob("docs/**/*.md"), *ROOT.glob("benchmarks/*.md")]
-    + [*ROOT.glob("src/ancf/**/*.py"), *ROOT.glob("examples/*"), *ROOT.glob("benchmarks/*.py")]
+    + [
+        *ROOT.glob("src/ancf/**/*.py"),
+        *(p for p in ROOT.glob("examples/**/*") if p.is_file()),
+        *ROOT.glob("benchmarks/*.py"),
+    ]
 )
 # what a user cannot follow: our brief, the sibling folders of the checkout, internal labels
 OUTSIDE = re.compile(r"PHYSICS\.md|DESIGN\.md|\.\./shared|\.\./\.library|\bissue \d+|\bmethod R\b|Findings, \d")

@@ -157,7 +157,7 @@ CASES = [
         "step 1e-12",
         edited(DYNAMIC, ("step = 0.001", "step = 1e-12")),
         "analysis.step",
-        r"gives 1e\+10 steps to t_end = 0.01 s, each of them recorded: that would need about .* TiB of memory",
+        r"gives 1e\+10 steps to t_end = 0.01 s, more than 1e\+09 \(at 10 microseconds a step",
     ),
     ("step 1e-300", edited(DYNAMIC, ("step = 0.001", "step = 1e-300")), "analysis.step", r"gives 1e\+298 steps"),
     (
@@ -167,10 +167,10 @@ CASES = [
         r"gives 1e\+303 steps to t_end = 1e\+300 s",
     ),
     (
-        "t_end 1e300, few outputs",
-        edited(DYNAMIC, ("t_end = 0.01", "t_end = 1e300\noutput_times = [1.0]")),
+        "every step recorded of a big model",
+        edited(DYNAMIC, ("t_end = 0.01", "t_end = 100.0\noutput_every = 0.001"), ("elements = 4", "elements = 60000")),
         "analysis.step",
-        "1 output instants: that would need",
+        r"gives 1e\+05 steps to t_end = 100 s, 1e\+05 output instants: that would need about .* TiB",
     ),
     (
         "output_every 1e-12",

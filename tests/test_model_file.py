@@ -126,6 +126,29 @@ def test_output_every_and_shortening(tmp_path):
     assert short.t_end == 0.6 and np.allclose(short.output_times, [0.0, 0.25, 0.5, 0.6])
 
 
+@pytest.mark.parametrize(
+    "t_end, step, expected",
+    [
+        (1.0, 0.01, None),  # 100 steps: every step
+        (2.0, 0.01, None),  # 200 steps: still every step
+        (2.5, 0.01, (0.0, 0.02, 2.5)),  # 250 steps: every 2nd, 126 instants
+        (100.0, 1e-4, (0.0, 0.5, 100.0)),  # 1e6 steps: every 5000th, 201 instants
+        (1.005, 0.001, (0.0, 0.006, 1.005)),  # 1005 steps: every 6th, and t_end off their grid
+    ],
+)
+def test_a_dynamic_analysis_without_output_instants_records_at_most_200(tmp_path, t_end, step, expected):
+    text = edited(
+        ("output_times = [0.25, 1.0]\n", ""), ("t_end = 1.0", f"t_end = {t_end}"), ("step = 0.01", f"step = {step}")
+    )
+    times = read_model(write(tmp_path, text)).analysis.output_times
+    if expected is None:
+        assert times is None
+        return
+    first, every, last = expected
+    assert len(times) <= 202 and (times[0], times[-1]) == (first, last) and np.all(np.diff(times) > 0)
+    assert np.allclose(np.diff(times[:-1]), every, rtol=1e-9)
+
+
 def test_the_example_in_the_documentation_is_valid(tmp_path):
     example = re.search(r"## Example\s+```toml\n(.*?)```", DOCS.read_text(), re.S).group(1)
     model = read_model(write(tmp_path, example))

@@ -80,3 +80,10 @@ def test_energy_drift_is_told_for_conservative_runs_and_growth_for_dissipative_o
     assert len(energy_drift(results, 0.8)) == 1  # growth: wrong for a dissipative one too
     results.kinetic = results.kinetic - 2 * np.linspace(0.0, 3 * ENERGY_DRIFT * scale, len(results.t))
     assert energy_drift(results, 0.8) == [] and len(energy_drift(results, 1.0)) == 1  # loss: dissipation
+
+
+def test_round_off_strains_of_a_structure_at_rest_are_not_compared():
+    results = l_frame("constraint")
+    sides = results.sides
+    results.sides = replace(sides, strain=0 * sides.strain, force_strain=1e-16 * np.ones_like(sides.force_strain))
+    assert disagreeing_joint_strains(results) == []

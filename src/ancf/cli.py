@@ -1,24 +1,30 @@
 """The `ancf` command: run the analysis of a model file, and plot its results.
 
-Exit codes: 0 success; 1 the solver failed; 2 bad model file, bad usage or unusable paths; 141
-the output was closed early (`ancf run ... | head -1`: nothing more is printed, as for SIGPIPE).
+Exit codes: 0 success; 1 the solver failed; 2 bad model file, bad usage or unusable paths; 130
+interrupted (Ctrl-C); 141 the output was closed early (`ancf run ... | head -1`: nothing more is
+printed, as for SIGPIPE).
 
 The imports at the top are light (no Numba, SciPy or NumPy: `ancf --help` and `ancf --version` are
 quick); each command imports what it needs.
 """
 
 import argparse
+import json
 import os
 import re
 import shutil
+import signal
 import sys
+import threading
 import time
 import uuid
+import warnings
+from contextlib import contextmanager, suppress
 from dataclasses import replace
 from pathlib import Path
 
 from ancf import __version__
-from ancf.errors import ModelError, SolverError
+from ancf.errors import ModelError, SolverError, caused_by_ctrl_c
 
 DESCRIPTION = """\
 ancf analyses planar frames of ANCF beams with rigid joints (slope discontinuities),
@@ -32,7 +38,7 @@ examples:
   ancf animate results/stepped/results.h5 --out results/stepped/shape.gif
   ancf paper --out results/paper --quick
 
-exit codes: 0 success, 1 the solver failed, 2 bad model file or usage
+exit codes: 0 success, 1 the solver failed, 2 bad model file or usage, 130 interrupted (Ctrl-C)
 
 The first run compiles the kernels (up to a minute or so; 'ancf warm-up' does it ahead); later
 runs load them from Numba's cache."""
@@ -45,8 +51,12 @@ Run the analysis of MODEL (static, dynamic or modal, as its [analysis] table say
                 own) at each output instant, the frequencies, and the run's statistics
   shape.pvd     VTK collection of vtk/shape_NNNN.vtp, one per output instant (open in ParaView);
                 joints.pvd the joint sides' values, modes.pvd the mode shapes
-DIR is replaced only when the run has succeeded; until then an earlier DIR stays as it was, and
-a failed run writes nothing.
+Only these files are replaced, those of the earlier run that this one has not are deleted, and
+every other file in DIR stays (figures, notes, the model file). They are moved in once complete: a
+run killed before leaves the earlier results as they were, one killed while moving them in is
+finished by the next run on DIR. A dynamic analysis that fails or is interrupted (Ctrl-C, exit
+code 130) writes the output instants it reached, marked incomplete in summary.json. Two runs on
+one DIR at a time: the second fails at once.
 
 The first run of a kind of model (element types, banded or sparse solver, statics or dynamics)
 compiles the kernels first, up to a minute or so, and says so; the time reported for the
@@ -70,35 +80,150 @@ class UsageError(Exception):
     """A problem with the command line or the paths given (exit code 2)."""
 
 
+class Stopped(Exception):
+    """A run that ended before its analysis did: the message says why and what was written."""
+
+    def __init__(self, message: str, exit_code: int):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+INTERRUPTED = "interrupted"
+
+# What `ancf run` keeps in --out besides its results: all named .ancf-*, hidden, and never a user's.
+LOCK = ".ancf-lock"  # holds the flock of the run writing --out, and its pid
+STAGING = ".ancf-new-"  # + a random suffix: a run's results while they are written
+READY = ".ancf-ready"  # complete results being moved in (a run killed then: the next one finishes)
+SUMMARY = "summary.json"  # written last; its "files" are the manifest of what `ancf run` wrote
+
+
+def _is_ancf_entry(path: Path) -> bool:
+    """Whether path is one of the hidden entries above (left by a killed run, perhaps)."""
+    return path.name.startswith(".ancf-")
+
+
 def _check_output_dir(out: Path) -> None:
-    """Refuse to replace a file or a non-empty directory that `ancf run` did not write."""
+    """Refuse a file, or a directory that `ancf run` did not write with anything in it but .ancf-* entries."""
     from ancf.io.results import is_results_dir
 
     if out.exists() and not out.is_dir():
         raise UsageError(f"--out {out}: exists and is not a directory")
-    if out.is_dir() and any(out.iterdir()) and not is_results_dir(out):
+    if not out.is_dir() or is_results_dir(out) or (out / READY).is_dir():
+        return
+    if any(not _is_ancf_entry(p) for p in out.iterdir()):
         raise UsageError(
             f"--out {out}: the directory is not empty and was not written by 'ancf run' (it has no ancf "
             "summary.json); choose a new or an earlier results directory"
         )
 
 
-def _sibling(out: Path, what: str) -> Path:
-    """A new empty directory next to out (same file system, so that renaming it is atomic)."""
-    path = out.parent / f".{out.name}.{what}-{uuid.uuid4().hex[:12]}"
-    path.mkdir()
-    return path
+@contextmanager
+def _locked(out: Path, shown: Path):
+    """Create the directory out if needed and hold its lock for the run: another run on it fails at
+    once (the lock is a flock, so a killed run holds it no longer).
+
+    The lock file is removed while it is still locked: a run that opened it just before then finds,
+    once it has the lock, that the path no longer names its file, and locks the new one instead."""
+    import fcntl
+
+    path = out / LOCK
+    while True:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as err:
+            raise UsageError(
+                f"--out {shown}: cannot create the directory or write in it ({err.strerror or err})"
+            ) from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pid = os.read(fd, 32).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise UsageError(f"{shown} is being written by another ancf run (pid {pid})") from None
+        if path.exists() and os.path.samestat(os.fstat(fd), path.stat()):
+            break
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        yield
+    finally:
+        path.unlink(missing_ok=True)
+        os.close(fd)
 
 
-def _replace_dir(new: Path, out: Path) -> None:
-    """Move the finished directory `new` to `out`, removing the earlier `out` only afterwards."""
-    if not out.exists():
-        new.rename(out)
+def _manifest(directory: Path) -> list[str]:
+    """The files (paths relative to directory) that `ancf run` wrote there, from its summary.json;
+    none if it has none (or is older than the manifest), never a path outside directory."""
+    try:
+        files = json.loads((directory / SUMMARY).read_text(encoding="utf-8")).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return []
+    return [f for f in files if isinstance(f, str) and not Path(f).is_absolute() and ".." not in Path(f).parts]
+
+
+def _files_in(directory: Path) -> list[str]:
+    """Every file under directory, as a path relative to it."""
+    return sorted(p.relative_to(directory).as_posix() for p in directory.rglob("*") if p.is_file())
+
+
+def _install(ready: Path, out: Path) -> None:
+    """Move the complete results in `ready` into out: delete the files of the earlier run that the new
+    one has not, replace the others, summary.json last (until then it is the earlier run's manifest,
+    so that these steps can be repeated after a kill), then remove `ready`. Other files stay."""
+    if (ready / SUMMARY).exists():  # else all was moved and only `ready` itself is left
+        new = _manifest(ready)
+        for name in set(_manifest(out)) - set(new):
+            (out / name).unlink(missing_ok=True)
+        for name in sorted(new, key=lambda name: name == SUMMARY):
+            if (ready / name).exists():
+                (out / name).parent.mkdir(parents=True, exist_ok=True)
+                os.replace(ready / name, out / name)
+    shutil.rmtree(ready)
+
+
+def _recover(out: Path) -> None:
+    """Finish what a killed run left in out: install its results if they were complete, delete
+    those it was still writing."""
+    if (out / READY).is_dir():
+        _install(out / READY, out)
+    for staging in out.glob(f"{STAGING}*"):
+        shutil.rmtree(staging)
+
+
+@contextmanager
+def _interrupts_ignored():
+    """Ignore Ctrl-C while the results are written and moved in, which takes a moment: a second Ctrl-C
+    would lose the partial results that an interrupted run writes, and one while they are moved in
+    would leave a mix of old and new files until the next run."""
+    if threading.current_thread() is not threading.main_thread():  # where signals are never handled
+        yield
         return
-    old = _sibling(out, "old")
-    out.rename(old / out.name)
-    new.rename(out)
-    shutil.rmtree(old)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _write_results(results, model, out: Path, incomplete: str | None, warnings: list[str]) -> None:
+    """Write the results into a hidden directory in out, then, when they are complete, rename it
+    to .ancf-ready (the point from which the new results count) and move them in."""
+    from ancf.io import write_hdf5, write_summary, write_vtk
+
+    with _interrupts_ignored():
+        staging = out / f"{STAGING}{uuid.uuid4().hex[:12]}"
+        staging.mkdir()
+        try:
+            write_hdf5(results, model, staging / "results.h5")
+            write_vtk(results, staging)
+            files = [*_files_in(staging), SUMMARY]
+            write_summary(results, model, staging / SUMMARY, files=files, incomplete=incomplete, warnings=warnings)
+            os.replace(staging, out / READY)
+            _install(out / READY, out)
+        finally:
+            shutil.rmtree(staging, ignore_errors=True)
 
 
 def _compiling(quiet: bool):
@@ -117,13 +242,15 @@ def _compiling(quiet: bool):
     return notice
 
 
-def _solve(model, quiet: bool, watch):
-    """Run the model's analysis; Results at its output instants.
+def _solve(model, quiet: bool, watch, out: Path, resume: bool = False, checkpoint_every: float = 60.0):
+    """Run the model's analysis: (Results at its output instants, None), or for a dynamic analysis
+    that stopped early (the Results up to then or None, Stopped saying why).
 
     The kernels are compiled (or loaded from the cache) first, by a warm-up on the same structure
     (ancf.compile_cache.warm_up), so that the time of the analysis leaves compiling out; what
     Numba still compiles during the analysis is taken off its time too."""
     from ancf.compile_cache import warm_up
+    from ancf.io.checkpoint import checkpoint_path, load_checkpoint, save_checkpoint
     from ancf.io.results import Results
     from ancf.solvers.generalized_alpha import solve_dynamic
     from ancf.solvers.static import solve_static
@@ -133,7 +260,7 @@ def _solve(model, quiet: bool, watch):
     if analysis.kind == "modal":
         if analysis.about == "static":
             warm_up(system.structure, system.integration, "static", newton=analysis.static.newton)
-        return _modes(system, analysis, watch)
+        return _modes(system, analysis, watch), None
     warm_up(
         system.structure,
         system.integration,
@@ -149,27 +276,62 @@ def _solve(model, quiet: bool, watch):
 
     if not dynamic:
         sol = solve_static(system, load_steps=analysis.load_steps, newton=analysis.newton)
-        return Results.from_static(sol, solve_time())
-    report = None
-    if not quiet and sys.stderr.isatty():
-
-        def report(t):
-            print(f"\r  t = {t:.4g} s of {analysis.t_end:g} s", end="", file=sys.stderr, flush=True)
-
+        return Results.from_static(sol, solve_time()), None
+    shown = not quiet and sys.stderr.isatty()
+    saved = checkpoint_path(out)
     try:
-        traj = solve_dynamic(
-            system,
-            analysis.t_end,
-            analysis.step,
-            integrator=analysis.integrator,
-            newton=analysis.newton,
-            output_times=analysis.output_times,
-            progress=report,
-        )
+        with _ctrl_c_as_keyboard_interrupt():
+            traj = solve_dynamic(
+                system,
+                analysis.t_end,
+                analysis.step,
+                integrator=analysis.integrator,
+                newton=analysis.newton,
+                output_times=analysis.output_times,
+                progress=_progress(analysis.t_end) if shown else None,
+                step_history=False,  # counts only: memory does not grow with the steps
+                checkpoint=lambda state: save_checkpoint(saved, model.source, state),
+                checkpoint_seconds=checkpoint_every,
+                resume=load_checkpoint(saved, model.source) if resume else None,
+            )
+        saved.unlink(missing_ok=True)  # the run is whole: nothing to resume
+    except (SolverError, KeyboardInterrupt) as err:
+        kept = getattr(err, "trajectory", None)  # solve_dynamic keeps the output reached (SolverError, Interrupted)
+        partial = Results.from_trajectory(kept, solve_time()) if kept is not None and len(kept.t) else None
+        return partial, _stopped(err)
     finally:
-        if report is not None:
+        if shown:
             print(file=sys.stderr)
-    return Results.from_trajectory(traj, solve_time())
+    return Results.from_trajectory(traj, solve_time()), None
+
+
+@contextmanager
+def _ctrl_c_as_keyboard_interrupt():
+    """Let a Ctrl-C come out as KeyboardInterrupt also when Numba turned it into SystemErrors (when
+    it arrived in Python code that a compiled function called)."""
+    try:
+        yield
+    except SystemError as err:
+        if not caused_by_ctrl_c(err):
+            raise
+        raise KeyboardInterrupt from None
+
+
+def _progress(t_end: float):
+    """The progress display of a dynamic run at a terminal: t of t_end."""
+
+    def progress(t):
+        print(f"\r  t = {t:.4g} s of {t_end:g} s", end="", file=sys.stderr, flush=True)
+
+    return progress
+
+
+def _stopped(err: BaseException) -> "Stopped":
+    """Why a run stopped early, for its message and exit code: the solver failed (1) or Ctrl-C (130)."""
+    if isinstance(err, KeyboardInterrupt):
+        return Stopped(INTERRUPTED, 130)
+    message = re.sub(r"\s*Output instants kept in err\.trajectory: \d+\.?$", "", str(err)).rstrip(".")
+    return Stopped(f"solver failed: {message}", 1)
 
 
 def _modes(system, analysis, watch):
@@ -238,16 +400,43 @@ def _print_summary(model, results, out: Path) -> None:
     print(f"wrote {out}/: {files} ({len(results.t)} output instants)")
 
 
-def _failed(err: SolverError, out: Path, existed: bool) -> SolverError:
-    """The solver's message for the command line: without what the Python API keeps (err.trajectory),
-    and with what `ancf run` keeps of a failed run: nothing."""
-    message = re.sub(r"\s*Output instants kept in err\.trajectory: \d+\.?$", "", str(err)).rstrip(".")
+def _what_was_written(partial, kind: str, out: Path, existed: bool) -> str:
+    """The end of the message of a run that stopped early: what it wrote to out, or why nothing."""
+    if partial is not None:
+        instants = f"{len(partial.t)} output instant" + ("s" if len(partial.t) > 1 else "")
+        marked = '"complete": false in summary.json'
+        return f"Wrote the {instants} up to t = {partial.t[-1]:g} s to {out}/, marked incomplete ({marked})"
+    why = "no output instant was reached" if kind == "dynamic" else f"a {kind} analysis has no partial results"
     where = f"the earlier {out} is left as it was" if existed else f"{out} was not created"
-    return SolverError(f"{message}. No results were written; {where}")
+    return f"No results were written ({why}); {where}"
+
+
+def _solve_and_write(model, args, watch, out: Path, told: list[str]):
+    """Run the analysis and write to out what it computed, if anything, with the warnings about the
+    model and its results: (Results or None, Stopped or None)."""
+    from ancf.plausibility import plausibility_warnings
+
+    if args.resume and model.analysis.kind != "dynamic":
+        raise UsageError(f"--resume: {model.path} describes a {model.analysis.kind} analysis; only dynamic ones resume")
+    try:
+        with _ctrl_c_as_keyboard_interrupt():
+            results, stopped = _solve(model, args.quiet, watch, out, args.resume, args.checkpoint_every)
+    except (SolverError, KeyboardInterrupt) as err:  # a static or modal analysis keeps nothing
+        results, stopped = None, _stopped(err)
+    except ValueError as err:  # a checkpoint of another run
+        raise UsageError(f"--resume: {err}") from None
+    if results is not None:
+        rho_inf = model.analysis.integrator.rho_inf if model.analysis.kind == "dynamic" else None
+        told = told + plausibility_warnings(results, rho_inf)
+        for warning in told:
+            print(f"ancf: warning: {warning}", file=sys.stderr)
+        results.statistics["compile_time_s"] = watch.seconds
+        _write_results(results, model, out, None if stopped is None else str(stopped), told)
+    return results, stopped
 
 
 def run(args) -> int:
-    """`ancf run`: read, compile, solve, write into a temporary directory, then replace --out."""
+    """`ancf run`: read, compile, solve, write into a hidden directory in --out, then move the files in."""
     from ancf.compile_cache import CompileWatch
 
     with CompileWatch(on_first=_compiling(args.quiet)) as watch:
@@ -255,7 +444,8 @@ def run(args) -> int:
 
 
 def _run(args, watch) -> int:
-    from ancf.io import read_model, write_hdf5, write_summary, write_vtk
+    from ancf.io import read_model
+    from ancf.mesh import GeometryWarning
 
     try:
         import h5py  # noqa: F401
@@ -263,7 +453,10 @@ def _run(args, watch) -> int:
         raise UsageError("'ancf run' writes HDF5 with h5py, which is not installed: pip install 'ancf[io]'") from None
     out = Path(args.out)
     _check_output_dir(out)
-    model = read_model(args.model)
+    with warnings.catch_warnings(record=True) as caught:  # told on stderr and in summary.json
+        warnings.simplefilter("always", GeometryWarning)
+        model = read_model(args.model)
+    geometry = [str(w.message) for w in caught if issubclass(w.category, GeometryWarning)]
     if args.t_end is not None:
         if model.analysis.kind != "dynamic":
             raise UsageError(f"--t-end: {model.path} describes a static analysis; --t-end is for dynamic ones")
@@ -272,26 +465,23 @@ def _run(args, watch) -> int:
         model = replace(model, analysis=model.analysis.until(args.t_end))
     target = out.resolve()
     existed = target.exists()
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        work = _sibling(target, "new")
-    except OSError as err:
-        raise UsageError(f"--out {out}: cannot create a directory there ({err.strerror or err})") from None
-    try:
-        results = _solve(model, args.quiet, watch)
-        results.statistics["compile_time_s"] = watch.seconds
-        write_hdf5(results, model, work / "results.h5")
-        write_vtk(results, work)
-        write_summary(results, model, work / "summary.json")  # last: it marks a finished directory
-        _replace_dir(work, target)
-    except SolverError as err:
-        raise _failed(err, out, existed) from None
-    except ModelError as err:
-        raise ModelError(f"{model.path}: {err}") from None
-    except OSError as err:
-        raise UsageError(f"--out {out}: cannot write the results ({err})") from None
-    finally:
-        shutil.rmtree(work, ignore_errors=True)
+    with _locked(target, out):
+        try:
+            _recover(target)
+        except OSError as err:
+            raise UsageError(f"--out {out}: cannot finish what a killed run left there ({err})") from None
+        try:
+            results, stopped = _solve_and_write(model, args, watch, target, geometry)
+        except ModelError as err:
+            raise ModelError(f"{model.path}: {err}") from None
+        except OSError as err:
+            raise UsageError(f"--out {out}: cannot write the results ({err})") from None
+    if stopped is not None:
+        if results is None and not existed:
+            with suppress(OSError):
+                target.rmdir()
+        written = _what_was_written(results, model.analysis.kind, out, existed)
+        raise Stopped(f"{stopped}. {written}", stopped.exit_code)
     if not args.quiet:
         _print_summary(model, results, out)
     return 0
@@ -390,7 +580,7 @@ def _parser() -> argparse.ArgumentParser:
         "--out",
         metavar="DIR",
         required=True,
-        help="results directory: new, empty, or from an earlier 'ancf run' (replaced when the run succeeds)",
+        help="results directory: new, empty, or from an earlier 'ancf run' (its files of that run are replaced)",
     )
     p.add_argument(
         "--t-end",
@@ -399,7 +589,20 @@ def _parser() -> argparse.ArgumentParser:
         help="dynamic analyses: stop at T seconds instead of the file's t_end (output instants after T are "
         "dropped, T is added); for quick checks",
     )
-    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="dynamic analyses: go on from the checkpoint that a killed or interrupted run on the same --out left "
+        "(the same model file and options); the results are those of a run that was never stopped",
+    )
+    p.add_argument(
+        "--checkpoint-every",
+        type=float,
+        default=60.0,
+        metavar="SECONDS",
+        help="dynamic analyses: save a checkpoint in DIR this often (wall time, default 60 s)",
+    )
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors and warnings")
     p.set_defaults(command=run)
     p = commands.add_parser(
         "plot",
@@ -458,6 +661,12 @@ def _main(argv) -> int:
     except SolverError as err:
         print(f"ancf: solver failed: {err}", file=sys.stderr)
         return 1
+    except Stopped as err:
+        print(f"ancf: {err}", file=sys.stderr)
+        return err.exit_code
+    except KeyboardInterrupt:
+        print(f"ancf: {INTERRUPTED}", file=sys.stderr)
+        return 130
 
 
 def _discard_stdout() -> None:

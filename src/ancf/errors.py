@@ -12,3 +12,11 @@ class SolverError(RuntimeError):
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a dynamic analysis between two compiled stretches of steps; `trajectory`
     holds the output instants reached (a KeyboardInterrupt, so code that stops on it still does)."""
+
+
+def caused_by_ctrl_c(err: BaseException) -> bool:
+    """Whether err is a Ctrl-C: a KeyboardInterrupt, or the SystemErrors Numba raises, one for each
+    compiled caller, when the KeyboardInterrupt arrives in Python code that compiled code called."""
+    while isinstance(err, SystemError):
+        err = err.__cause__
+    return isinstance(err, KeyboardInterrupt)

@@ -9,6 +9,7 @@ import numpy as np
 
 SMALL_STRAIN = 0.01  # beyond it the linear (Saint Venant-Kirchhoff) material is no longer a model of steel or aluminium
 RECOVERIES_AGREE = 0.05  # relative difference of method C's two joint strains that a fine enough mesh stays under
+ROUND_OFF_STRAIN = 1e-12  # strains below it are round-off (a structure at rest): nothing to compare
 ENERGY_DRIFT = 1e-3  # relative change of the total energy that a conservative run (rho_inf = 1) stays under
 
 
@@ -35,9 +36,8 @@ def disagreeing_joint_strains(results) -> list[str]:
         if method != "constraint":
             continue
         at_joint = table.joint == table.joint[j]
-        scale = np.abs(table.force_strain[:, at_joint]).max(axis=1)  # (k,)
-        gap = np.abs(table.strain[:, j] - table.force_strain[:, j])
-        relative = np.where(scale > 0, gap / np.where(scale > 0, scale, 1.0), 0.0)
+        scale = np.maximum(np.abs(table.force_strain[:, at_joint]).max(axis=1), ROUND_OFF_STRAIN)  # (k,)
+        relative = np.abs(table.strain[:, j] - table.force_strain[:, j]) / scale
         if relative.size and relative.max() > RECOVERIES_AGREE:
             i = int(np.argmax(relative))
             out.append(

@@ -14,9 +14,8 @@ FORMAT = "ancf-checkpoint 1"
 
 
 def checkpoint_path(out: Path) -> Path:
-    """Where the checkpoint of the run writing `out` is kept: beside it, hidden."""
-    out = Path(out)
-    return out.with_name(f".{out.name}.checkpoint")
+    """Where the checkpoint of the run writing the results directory `out` is kept: in it, hidden."""
+    return Path(out) / ".ancf-checkpoint"
 
 
 def _digest(model_source: str) -> str:

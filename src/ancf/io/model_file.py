@@ -43,7 +43,8 @@ MAX_COORDINATES = 10**6  # of a mesh: about 0.7 GB and seconds to set up, far be
 MAX_LOAD_STEPS = 10**5
 MAX_ITERATIONS = 1000  # Newton iterations of one solve
 BYTES_PER_COORDINATE = 700  # measured: memory to set up a System (sparse pattern, element arrays)
-BYTES_PER_STEP = 200  # the time grid and the step record of a dynamic run
+MAX_STEPS = 10**9  # time steps of a dynamic run at most
+SHORTEST_STEP_S = 1e-5  # wall time of a step of the smallest structure (measured: 12 s for 1e6 steps)
 BYTES_PER_STATE = 64  # per coordinate of a recorded instant: q, v, a and multipliers, kept and copied
 SAME_INSTANT = 1e-9  # output instants closer than this times the step are one (as in the solver's time grid)
 
@@ -512,16 +513,40 @@ def _check_joint_entries(joints: list[_Table], system: System) -> None:
         first[p] = i
 
 
-def _check_memory(t: _Table, t_end: float, step: float, instants: float, recorded: str, coordinates: int) -> None:
-    """Refuse a dynamic run whose time grid and recorded states would not fit in this machine's memory."""
+def _check_run_size(t: _Table, t_end: float, step: float, instants: float, recorded: str, coordinates: int) -> None:
+    """Refuse a dynamic run of more than MAX_STEPS steps, or whose recorded states would not fit in
+    this machine's memory (the steps themselves take none: the time grid is made as they go)."""
     steps = t_end / step
-    need = BYTES_PER_STEP * steps + BYTES_PER_STATE * coordinates * instants
+    if steps > MAX_STEPS:
+        raise t.error(
+            "step",
+            f"the step {step:g} s gives {steps:.3g} steps to t_end = {t_end:g} s, more than {MAX_STEPS:.0e} "
+            f"(at {SHORTEST_STEP_S * 1e6:g} microseconds a step, the least one takes, over "
+            f"{MAX_STEPS * SHORTEST_STEP_S / 3600:.2g} hours): a larger step or a shorter t_end",
+        )
+    need = BYTES_PER_STATE * coordinates * instants
     if need > _memory():
         raise t.error(
             "step",
             f"the step {step:g} s gives {steps:.3g} steps to t_end = {t_end:g} s, {recorded}: that would need "
             f"about {_bytes(need)} of memory, and this machine has {_bytes(_memory())}",
         )
+
+
+DEFAULT_INSTANTS = 200  # output instants of a dynamic analysis that names none (besides t = 0 and t_end)
+
+
+def _default_output_times(t_end: float, step: float) -> tuple[float, ...] | None:
+    """Every step (None) up to DEFAULT_INSTANTS steps; else every k-th step, the fewest k that give
+    at most DEFAULT_INSTANTS instants, with t = 0 and t_end."""
+    steps = int(math.floor(t_end / step * (1 + 1e-12)))
+    if steps <= DEFAULT_INSTANTS:
+        return None
+    every = math.ceil(steps / DEFAULT_INSTANTS)
+    times = [k * every * step for k in range(steps // every + 1)]
+    if t_end - times[-1] <= SAME_INSTANT * step:
+        times.pop()
+    return (*times, t_end)
 
 
 def _output_times(t: _Table, t_end: float, step: float, coordinates: int) -> tuple[float, ...] | None:
@@ -537,12 +562,12 @@ def _output_times(t: _Table, t_end: float, step: float, coordinates: int) -> tup
         instants = t_end / every + 1
         recorded = f"{instants:.3g} output instants"
     else:
-        instants, recorded = t_end / step + 1, "each of them recorded"
-    _check_memory(t, t_end, step, instants, recorded, coordinates)
+        instants, recorded = min(t_end / step, DEFAULT_INSTANTS) + 2, f"at most {DEFAULT_INSTANTS} of them recorded"
+    _check_run_size(t, t_end, step, instants, recorded, coordinates)
     if every is not None:
         return tuple(k * every for k in range(int(math.floor(t_end / every * (1 + 1e-12))) + 1))
     if times is None:
-        return None
+        return _default_output_times(t_end, step)
     if not times:
         raise t.error("output_times", "is empty; leave it out to record every step")
     for i, ti in enumerate(times):

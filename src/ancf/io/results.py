@@ -179,13 +179,21 @@ def _joint_sides_json(table: JointSideTable, i: int) -> list[dict]:
     ]
 
 
-def write_summary(results: Results, model, path: Path) -> None:
-    """summary.json: the model, the analysis settings, run statistics and joint-side values per instant."""
+def write_summary(results: Results, model, path: Path, files=(), incomplete: str | None = None, warnings=()) -> None:
+    """summary.json: the model, the analysis settings, run statistics and joint-side values per instant.
+
+    files: what `ancf run` wrote in the directory (its manifest: a later run replaces just those);
+    incomplete: why the run stopped early, if it did (the outputs are those reached before);
+    warnings: about the model and the results (ancf.plausibility), as told on the command line."""
     s = results.system
     summary = {
         "format": FORMAT,
         "format_version": FORMAT_VERSION,
         "ancf_version": ancf.__version__,
+        "complete": incomplete is None,
+        **({} if incomplete is None else {"error": incomplete}),
+        "files": list(files),
+        "warnings": list(warnings),
         "model": {
             "file": str(model.path),
             "name": model.name,

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ancf.assembly import csr_matvec_add
-from ancf.errors import Interrupted, SolverError
+from ancf.errors import Interrupted, SolverError, caused_by_ctrl_c
 from ancf.initial import constraint_acceleration, constraint_velocity
 from ancf.linalg import factor_and_solve
 from ancf.solution import StepRecord, Trajectory
@@ -539,7 +539,9 @@ def solve_dynamic(
                     record(t_next, state)
                 i += 1
                 save_now()
-    except KeyboardInterrupt:
+    except (KeyboardInterrupt, SystemError) as stop:
+        if not caused_by_ctrl_c(stop):
+            raise
         message = f"dynamics: interrupted at t = {t:.6g} s. Output instants kept in err.trajectory: {len(records)}."
         err = Interrupted(message)
         err.trajectory = trajectory(False, message)
