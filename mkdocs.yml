@@ -10,6 +10,7 @@ nav:
   - Theory: theory.md
   - Model files and outputs: model-file.md
   - The reference study: paper.md
+  - Parameter studies: sweep.md
   - Architecture: architecture.md
   - Performance: performance.md
   - Benchmarks: benchmarks.md

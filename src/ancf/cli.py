@@ -25,6 +25,7 @@ from pathlib import Path
 
 from ancf import __version__
 from ancf.errors import ModelError, SolverError, caused_by_ctrl_c
+from ancf.sweep import add_parser as add_sweep_parser
 
 DESCRIPTION = """\
 ancf analyses planar frames of ANCF beams with rigid joints (slope discontinuities),
@@ -37,6 +38,7 @@ examples:
   ancf plot results/stepped/results.h5 --out results/stepped/figures
   ancf animate results/stepped/results.h5 --out results/stepped/shape.gif
   ancf paper --out results/paper --quick
+  ancf sweep examples/sweeps/folded_angles.toml --out results/folded_angles
 
 exit codes: 0 success, 1 the solver failed, 2 bad model file or usage, 130 interrupted (Ctrl-C)
 
@@ -648,6 +650,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(command=warm_up_command)
+    add_sweep_parser(commands)
     return parser
 
 
