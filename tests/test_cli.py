@@ -230,6 +230,8 @@ def test_output_instant_beyond_t_end(tmp_path):
     [
         (["run", "missing.toml", "--out", "out"], "missing.toml: cannot read the model file"),
         (["run", L_FRAME, "--out", "out", "--t-end", "0.1"], "--t-end: "),
+        (["run", STEPPED, "--out", "out", "--t-end", "inf"], "--t-end must be a positive number of seconds, got inf"),
+        (["run", STEPPED, "--out", "out", "--t-end", "nan"], "--t-end must be a positive number of seconds, got nan"),
         (["run", STEPPED, "--out", "a_file"], "--out a_file: exists and is not a directory"),
         (["plot", L_FRAME, "--out", "figs"], "cannot open as HDF5"),
     ],

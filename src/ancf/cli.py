@@ -10,6 +10,7 @@ quick); each command imports what it needs.
 
 import argparse
 import json
+import math
 import os
 import re
 import shutil
@@ -462,8 +463,8 @@ def _run(args, watch) -> int:
     if args.t_end is not None:
         if model.analysis.kind != "dynamic":
             raise UsageError(f"--t-end: {model.path} describes a static analysis; --t-end is for dynamic ones")
-        if not args.t_end > 0:
-            raise UsageError(f"--t-end must be positive, got {args.t_end}")
+        if not 0 < args.t_end < math.inf:
+            raise UsageError(f"--t-end must be a positive number of seconds, got {args.t_end}")
         model = replace(model, analysis=model.analysis.until(args.t_end))
     target = out.resolve()
     existed = target.exists()
