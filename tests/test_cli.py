@@ -234,6 +234,7 @@ def test_output_instant_beyond_t_end(tmp_path):
         (["run", STEPPED, "--out", "out", "--t-end", "nan"], "--t-end must be a positive number of seconds, got nan"),
         (["run", STEPPED, "--out", "a_file"], "--out a_file: exists and is not a directory"),
         (["plot", L_FRAME, "--out", "figs"], "cannot open as HDF5"),
+        (["plot", STEPPED, "--out", "a_file"], "cannot open as HDF5"),
     ],
 )
 def test_usage_errors_exit_code_2(tmp_path, args, fragment):
@@ -297,6 +298,27 @@ def test_plot_makes_png_figures(static_run, tmp_path):
     assert proc.returncode == 0, proc.stderr
     for name in ("strain.png", "shape.png"):
         assert (tmp_path / "figs" / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_plot_into_a_file_is_a_usage_error(static_run, tmp_path):
+    (tmp_path / "a_file").write_text("keep me")
+    proc = ancf_cli("plot", static_run[0] / "results.h5", "--out", tmp_path / "a_file")
+    assert_clean_error(proc, 2, "a_file: cannot write the figures there")
+    assert (tmp_path / "a_file").read_text() == "keep me"
+
+
+def test_an_internal_error_is_one_line_and_its_traceback_on_request(tmp_path):
+    """A bug of ours (here: a broken model reader, patched in) is one line, exit 1; ANCF_TRACEBACK=1 shows it."""
+    code = (
+        "import sys, ancf.io.model_file as m\n"
+        "def broken(path): raise ZeroDivisionError('division by zero')\n"
+        "import ancf.io; ancf.io.read_model = broken\n"
+        "from ancf.cli import main; sys.exit(main(sys.argv[1:]))\n"
+    )
+    proc = python(code, "run", L_FRAME, "--out", tmp_path / "out")
+    assert_clean_error(proc, 1, "ancf: internal error: ZeroDivisionError: division by zero", "ANCF_TRACEBACK=1")
+    shown = python(code, "run", L_FRAME, "--out", tmp_path / "out", env={**os.environ, "ANCF_TRACEBACK": "1"})
+    assert shown.returncode == 1 and "Traceback" in shown.stderr
 
 
 def test_animate_writes_a_gif_of_the_loading_and_refuses_other_suffixes(static_run, tmp_path):

@@ -527,6 +527,8 @@ def plot(args) -> int:
         written = write_figures(Path(args.results), Path(args.out), scale=args.scale)
     except ValueError as err:
         raise UsageError(err) from None
+    except OSError as err:
+        raise UsageError(f"--out {args.out}: cannot write the figures there ({err.strerror or err})") from None
     print(f"wrote {', '.join(str(p) for p in written)}")
     return 0
 
@@ -671,6 +673,15 @@ def _main(argv) -> int:
     except KeyboardInterrupt:
         print(f"ancf: {INTERRUPTED}", file=sys.stderr)
         return 130
+    except Exception as err:  # a bug of ours: one line, and the traceback on request
+        if os.environ.get("ANCF_TRACEBACK"):
+            raise
+        print(
+            f"ancf: internal error: {type(err).__name__}: {err} (a bug in ancf: please report it with the "
+            "command; ANCF_TRACEBACK=1 shows where it happened)",
+            file=sys.stderr,
+        )
+        return 1
 
 
 def _discard_stdout() -> None:
