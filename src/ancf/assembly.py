@@ -256,100 +256,22 @@ def group_energies(g, q, v):
     return kinetic, strain
 
 
-@njit(cache=True)
-def _count(cliques, counts):
-    """counts[r + 1] += the entries of row r in the cliques (k, w): each clique's coordinates couple all to all."""
-    for e in range(cliques.shape[0]):
-        for i in range(cliques.shape[1]):
-            r = cliques[e, i]
-            if r >= 0:
-                for j in range(cliques.shape[1]):
-                    if cliques[e, j] >= 0:
-                        counts[r + 1] += 1
-
-
-@njit(cache=True)
-def _fill(cliques, fill, raw):
-    """The columns of the cliques' entries, row by row, at fill[r] (advanced) of raw."""
-    for e in range(cliques.shape[0]):
-        for i in range(cliques.shape[1]):
-            r = cliques[e, i]
-            if r >= 0:
-                for j in range(cliques.shape[1]):
-                    c = cliques[e, j]
-                    if c >= 0:
-                        raw[fill[r]] = c
-                        fill[r] += 1
-
-
-@njit(cache=True)
-def _merge(start, raw):
-    """CSR (indptr, indices) of the rows raw[start[r] : start[r + 1]], each sorted and without duplicates."""
-    N = start.shape[0] - 1
-    indptr = np.zeros(N + 1, dtype=np.int64)
-    out = 0
-    for r in range(N):
-        row = np.sort(raw[start[r] : start[r + 1]])
-        for i in range(row.shape[0]):
-            if i == 0 or row[i] != row[i - 1]:
-                raw[out] = row[i]
-                out += 1
-        indptr[r + 1] = out
-    return indptr, raw[:out].copy()
-
-
-@njit(cache=True)
-def add_clique_values(indptr, indices, cliques, values, data):
-    """data += values (k, w, w) of the cliques' entries, in the CSR pattern (indptr, indices)."""
-    for e in range(cliques.shape[0]):
-        for i in range(cliques.shape[1]):
-            r = cliques[e, i]
-            if r < 0:
-                continue
-            for j in range(cliques.shape[1]):
-                c = cliques[e, j]
-                if c >= 0:
-                    data[_position(indptr, indices, r, c)] += values[e, i, j]
-
-
-@njit(cache=True, inline="always")
-def _position(indptr, indices, r, c):
-    """Where (r, c) sits in the CSR pattern (indptr, indices), by bisection of row r."""
-    lo, hi = indptr[r], indptr[r + 1]
-    while lo < hi:
-        mid = (lo + hi) // 2
-        if indices[mid] < c:
-            lo = mid + 1
-        else:
-            hi = mid
-    return lo
-
-
-@njit(cache=True)
-def _find(indptr, indices, rows, cols, out):
-    """Position of each (row, col) in the CSR pattern, -1 where row or col is -1."""
-    for p in range(rows.shape[0]):
-        r, c = rows[p], cols[p]
-        out[p] = -1 if r < 0 or c < 0 else _position(indptr, indices, r, c)
-
-
 class Pattern:
     """A fixed CSR sparsity pattern of an N x N matrix, and where each (row, col) sits in its data.
 
     It is given as cliques (k, w): the unknowns of each row (-1: none) couple all to all, as the
-    coordinates of an element or those a constraint ties with its multiplier."""
+    coordinates of an element or those a constraint ties with its multiplier. Built with NumPy
+    (set-up work, once per system: nothing to compile)."""
 
     def __init__(self, N: int, cliques: list[np.ndarray]):
         self.N = N
-        cliques = [np.ascontiguousarray(c, dtype=np.int64) for c in cliques if len(c)]
-        counts = np.zeros(N + 1, dtype=np.int64)
-        for c in cliques:
-            _count(c, counts)
-        start = np.cumsum(counts)
-        fill, raw = start[:-1].copy(), np.empty(start[-1], dtype=np.int64)
-        for c in cliques:
-            _fill(c, fill, raw)
-        self.indptr, self.indices = _merge(start, raw)
+        keys = [np.zeros(0, dtype=np.int64)]
+        for c in (np.asarray(c, dtype=np.int64) for c in cliques if len(c)):
+            pairs = (c[:, :, None] >= 0) & (c[:, None, :] >= 0)
+            keys.append((c[:, :, None] * N + c[:, None, :])[pairs])
+        self._keys = np.unique(np.concatenate(keys))  # row * N + col, sorted: row by row, columns ascending
+        rows, self.indices = np.divmod(self._keys, N)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=N))]).astype(np.int64)
 
     @property
     def nnz(self) -> int:
@@ -358,13 +280,14 @@ class Pattern:
     def positions(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Index into the data array of each (row, col); -1 where row or col is -1."""
         rows, cols = np.broadcast_arrays(np.asarray(rows, dtype=np.int64), np.asarray(cols, dtype=np.int64))
-        out = np.empty(rows.size, dtype=np.int64)
-        _find(self.indptr, self.indices, np.ascontiguousarray(rows).ravel(), np.ascontiguousarray(cols).ravel(), out)
-        return out.reshape(rows.shape)
+        where = np.searchsorted(self._keys, rows * self.N + cols)
+        return np.where((rows < 0) | (cols < 0), -1, where).astype(np.int64)
 
     def add(self, cliques: np.ndarray, values: np.ndarray, data: np.ndarray) -> None:
         """data += the values (k, w, w) of the cliques' entries (-1: none), in this pattern."""
-        add_clique_values(self.indptr, self.indices, np.ascontiguousarray(cliques, dtype=np.int64), values, data)
+        cliques = np.asarray(cliques, dtype=np.int64)
+        where = self.positions(cliques[:, :, None], cliques[:, None, :])
+        np.add.at(data, where[where >= 0], np.asarray(values)[where >= 0])
 
     def csr(self, data: np.ndarray) -> sp.csr_matrix:
         """The CSR matrix of this pattern holding `data`."""

@@ -673,6 +673,8 @@ def _main(argv) -> int:
     except KeyboardInterrupt:
         print(f"ancf: {INTERRUPTED}", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # the reader has gone: main() stops quietly
+        raise
     except Exception as err:  # a bug of ours: one line, and the traceback on request
         if os.environ.get("ANCF_TRACEBACK"):
             raise

@@ -10,7 +10,6 @@ rows as large as the coordinate rows they couple (ancf.solvers.newton).
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ancf.dispatch import generic
 
@@ -84,12 +83,9 @@ def values(c: SlopeAngle, q: np.ndarray) -> np.ndarray:
 
 
 @constraint_terms.register(SlopeAngle)
-def _terms(constraints, q, lam, scale, R, data, with_tangent):
-    _slope_angle_terms(constraints, q, lam, scale, R, data, with_tangent)
-
-
-@njit(cache=True)
-def _slope_angle_terms(c, q, lam, scale, R, data, with_tangent):
+def _slope_angle_terms(constraints, q, lam, scale, R, data, with_tangent):
+    """The slope-angle constraints' terms (constraint_terms)."""
+    c = constraints
     n = q.shape[0]
     g = np.empty(4)
     for i in range(c.index.shape[0]):

@@ -2,8 +2,11 @@
 
 An element type, a constraint kind or a linear solver is a NamedTuple class of arrays; a generic
 function is called on such a tuple from compiled code, and Numba picks, at compile time, the
-kernel registered for its class and inlines it into the caller. This is how assembly, the Newton
-loop and the solvers call the kernels of element types and solvers that they do not import.
+kernel registered for its class. This is how assembly, the Newton loop and the solvers call the
+kernels of element types and solvers that they do not import. By default a kernel is compiled
+once for each signature and called: Numba compiles an inlined kernel whole anyway, to type it, and
+then types and compiles it again in every caller. The element kernels, called for every batch of
+elements, are inlined (a call increments the reference count of every array it is passed).
 """
 
 import inspect
@@ -11,10 +14,13 @@ import inspect
 from numba.extending import overload
 
 
-def generic(stub):
+def generic(stub=None, *, inline="never"):
     """Make the stub `name(data, ...)` a generic compiled function: `name.register(cls)` decorates a
     plain Python function with the stub's arguments (same names) as its kernel for data of the
-    NamedTuple class cls; calls from compiled code compile that kernel inline."""
+    NamedTuple class cls. inline="always" compiles the kernel into each caller instead (for one
+    called in a hot loop, or one that returns a compile-time constant)."""
+    if stub is None:
+        return lambda stub: generic(stub, inline=inline)
     kernels: dict[type, object] = {}
     names = list(inspect.signature(stub).parameters)
 
@@ -27,7 +33,7 @@ def generic(stub):
     # the typing function must have the stub's own arguments
     namespace = {"choose": choose}
     exec(f"def select({', '.join(names)}):\n    return choose({names[0]})\n", namespace)
-    overload(stub, inline="always", jit_options={"cache": True})(namespace["select"])
+    overload(stub, inline=inline, jit_options={"cache": True})(namespace["select"])
 
     def register(cls):
         def decorate(kernel):

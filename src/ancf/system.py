@@ -50,13 +50,6 @@ class Equations(NamedTuple):
 
 
 @njit(cache=True)
-def _constraint_group(c, q, lam, scale, R, data, with_matrix):
-    """One constraint kind's terms. A function of its own: the kind's kernel is inlined here, never
-    into a literal_unroll loop (Numba's inlining there can mix up the unrolled iterations)."""
-    constraint_terms(c, q, lam, scale, R, data, with_matrix)
-
-
-@njit(cache=True, inline="always")
 def evaluate(eq, q, a, lam, scale, mass_factor, load_factor, R, data, with_matrix, with_inertia):
     """R = [M a + F_int(q) - load_factor F_ext + scale C_q^T lam, scale C(q)] (without M a unless
     with_inertia); with_matrix, data = mass_factor M + K + the constraints' terms."""
@@ -71,7 +64,7 @@ def evaluate(eq, q, a, lam, scale, mass_factor, load_factor, R, data, with_matri
         assemble_group(g, q, a, R, data, with_matrix, with_inertia)
     for c in literal_unroll(eq.constraints):  # a kind of no constraint costs no call
         if c.index.shape[0]:
-            _constraint_group(c, q, lam, scale, R, data, with_matrix)
+            constraint_terms(c, q, lam, scale, R, data, with_matrix)  # a call: never inlined
 
 
 @njit(cache=True)
@@ -79,10 +72,10 @@ def constraint_rows(eq, q, lam, scale, R, data):
     """The constraints' terms alone: their residual into R and their matrix entries into data."""
     for c in literal_unroll(eq.constraints):
         if c.index.shape[0]:
-            _constraint_group(c, q, lam, scale, R, data, True)
+            constraint_terms(c, q, lam, scale, R, data, True)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def energies(eq, q, v):
     """Kinetic, strain, and potential energy (of gravity and the constant loads) at q, v."""
     kinetic = strain = 0.0

@@ -103,17 +103,17 @@ class SectionSample:
     tangent: np.ndarray
 
 
-@generic
+@generic(inline="always")
 def batch_forces(parameters, start, nb, w, K, with_tangent, with_inertia):
     """Elastic forces (and, with_inertia, inertia forces M_e a_e) of elements start .. start + nb - 1
     from rows E (and A) of w into rows F; with_tangent, their packed tangents into K[:, :nb]."""
 
 
-@generic
+@generic(inline="always")
 def batch_energies(parameters, start, nb, w):
     """(kinetic, strain) energy summed over the batch (velocities in rows A, coordinates in rows E)."""
 
 
-@generic
+@generic(inline="always")
 def coordinates(parameters):
     """The element type's coordinates per element, a compile-time constant (loops over them unroll)."""

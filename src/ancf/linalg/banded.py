@@ -213,7 +213,8 @@ def _inverse_norm_1(B, kl, ku, piv, last, x, y):
     x[:] = 1.0 / N
     estimate = 0.0
     for it in range(5):
-        y[:] = x
+        for i in range(N):  # a loop, not y[:] = x: a slice copy compiles its shape-error message
+            y[i] = x[i]
         band_solve(B, kl, ku, piv, last, y)
         new = 0.0
         for i in range(N):

@@ -730,7 +730,8 @@ def _ldlt_status(F):
 
 @njit(cache=True, inline="always")
 def _copy_and_solve(F, rhs, x):
-    x[:] = rhs
+    for i in range(x.shape[0]):  # a loop, not x[:] = rhs: a slice copy compiles its shape-error message
+        x[i] = rhs[i]
     ldlt_solve(F, x)
 
 

@@ -148,9 +148,9 @@ def _predict(q, v, a, aa, lam, h, scheme, it):
     return q1, v1, a1, aa1, lam / it.scale
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step(eq, solver, q, v, a, aa, lam, h, scheme, settings, newton_work, Ma):
-    """One step, compiled whole (predictor, Newton, energies): one call a step.
+    """One step (predictor, Newton, energies), inlined into _advance, the one compiled entry.
 
     Returns verdict, iterations, r, worst, factorizations, the state (q1, v1, a1, aa1, lam / scale),
     the scale and the energies (T, U, V) at the new state.
@@ -172,19 +172,19 @@ def _raises_energy(T, U, V, energy, energy_growth, energy_floor):
 
 @njit(cache=True)
 def _advance(
-    eq, solver, q, v, a, aa, lam, t, times, energy, energy_growth, energy_floor, scheme, settings, newton_work, Ma,
+    eq, solver, q, v, a, aa, lam, steps, energy, energy_growth, energy_floor, scheme, settings, newton_work, Ma,
     iterations, residuals,
 ):  # fmt: skip
-    """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.advance).
+    """Steps of sizes steps[0], steps[1], ... while each converges and keeps the energy (_Stepper.steps).
 
     Returns the steps done, the state and energy after them, factorizations and Newton iterations
     of all attempts, and the verdict, residual and worst unknown of the step that failed
     (CONVERGED if none did); iterations and residuals of the steps done go into the arrays given.
     """
     factorizations = attempted = 0
-    for k in range(times.shape[0]):
+    for k in range(steps.shape[0]):
         verdict, it, r, worst, nf, state, scale, (T, Ue, V) = _step(
-            eq, solver, q, v, a, aa, lam, times[k] - t, scheme, settings, newton_work, Ma
+            eq, solver, q, v, a, aa, lam, steps[k], scheme, settings, newton_work, Ma
         )
         factorizations += nf
         attempted += it
@@ -195,10 +195,9 @@ def _advance(
         q, v, a, aa, lam_hat = state
         lam = lam_hat * scale
         energy = T + Ue + V
-        t = times[k]
         iterations[k] = it
         residuals[k] = r
-    return times.shape[0], q, v, a, aa, lam, energy, factorizations, attempted, CONVERGED, 0.0, 0
+    return steps.shape[0], q, v, a, aa, lam, energy, factorizations, attempted, CONVERGED, 0.0, 0
 
 
 @dataclass
@@ -274,29 +273,29 @@ class _Stepper:
         x = -factor_and_solve(self.plan, assemble, R)
         return q.copy(), v.copy(), x[:n].copy(), x[:n].copy(), x[n:] * scale
 
-    def step(self, q, v, a, aa, lam, h):
-        """One step of size h from (q, v, a, aa, lam): the new state, iterations, residual, energies."""
-        verdict, it, r, worst, factorizations, state, scale, energy = _step(
-            self.eq, self.solver, q, v, a, aa, lam, h, self.scheme, self.settings, self.work, self.Ma
-        )
-        self.n_factorizations += factorizations
-        self.n_iterations_all += it
-        if verdict == CONVERGED:
-            q1, v1, a1, aa1, lam_hat = state
-            return q1, v1, a1, aa1, lam_hat * scale, it, r, energy
-        raise self.failure(verdict, r, worst)
+    def step(self, state, h, energy, energy_growth):
+        """One step of size h from state (q, v, a, aa, lam) with the total `energy`: the new state,
+        iterations, residual and energy; raises the _Failure if Newton fails or the step raises the energy."""
+        _, new, energy, iterations, residuals, failure = self.steps(state, np.array([h]), energy, energy_growth)
+        if failure is not None:
+            raise failure
+        return new, int(iterations[0]), float(residuals[0]), energy
 
     def failure(self, verdict, residual, worst) -> _Failure:
         """The failure of a step that ended with this verdict."""
         return _Failure(FAILURES[verdict].format(self.newton.max_iterations), residual, worst)
 
     def advance(self, state, t, times, energy, energy_growth):
-        """Fixed steps from t to each of times in one compiled call, up to the first that fails or
-        raises the energy (left undone): steps done, state, energy, the iterations and residuals of
-        the steps done, and the failure of the next (None if all done)."""
-        iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
+        """Fixed steps from t to each of times in one compiled call (steps)."""
+        return self.steps(state, np.diff(times, prepend=t), energy, energy_growth)
+
+    def steps(self, state, sizes, energy, energy_growth):
+        """Steps of the given sizes in one compiled call, up to the first that fails or raises the
+        energy (left undone): steps done, state, energy, the iterations and residuals of the steps
+        done, and the failure of the next (None if all done)."""
+        iterations, residuals = np.zeros(sizes.shape[0], dtype=np.int64), np.zeros(sizes.shape[0])
         done, *state, energy, factorizations, attempted, verdict, r, worst = _advance(
-            self.eq, self.solver, *state, t, times, energy, energy_growth, self.energy_floor, self.scheme,
+            self.eq, self.solver, *state, sizes, energy, energy_growth, self.energy_floor, self.scheme,
             self.settings, self.work, self.Ma, iterations, residuals,
         )  # fmt: skip
         self.n_factorizations += factorizations
@@ -499,9 +498,7 @@ def solve_dynamic(
                         if failed is not None:  # the attempt at the full step, made in the compiled stretch
                             failed, failure = None, failed
                             raise failure
-                        *new, its, r, (T, U, V) = stepper.step(*state, h)
-                        if _raises_energy(T, U, V, energy, energy_growth, stepper.energy_floor):
-                            raise stepper.failure(RAISES_ENERGY, r, 0)
+                        new, its, r, new_energy = stepper.step(state, h, energy, energy_growth)
                         if adaptive:
                             g = integrator
                             error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
@@ -526,7 +523,7 @@ def solve_dynamic(
                         err = SolverError(message)
                         err.trajectory = trajectory(False, message)
                         raise err from None
-                    state, energy = tuple(new), T + U + V
+                    state, energy = new, new_energy
                     t_taken = t
                     t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
                     steps.add([t], [t - t_taken], [its], [r])

@@ -153,10 +153,12 @@ def apply_increment(dx, q1, v1, a1, aa1, lam_hat, it):
 
 @njit(cache=True, inline="always")
 def _evaluate(eq, q1, a1, lam_hat, it, R, data, with_matrix):
-    evaluate(eq, q1, a1, lam_hat, it.scale, it.mass_factor, it.load_factor, R, data, with_matrix, it.with_inertia)
+    """evaluate at Newton's iterate. with_matrix goes on as a run-time flag: a literal True or False
+    would compile assemble_group once more for each."""
+    evaluate(eq, q1, a1, lam_hat, it.scale, it.mass_factor, it.load_factor, R, data, bool(with_matrix), it.with_inertia)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _start_at_rest(eq, q1, v1, a1, aa1, lam_hat, q, it, work, data, r, c):
     """Newton's start q1 = q (no motion) instead of the predictor, if its residual is smaller.
 
@@ -172,17 +174,20 @@ def _start_at_rest(eq, q1, v1, a1, aa1, lam_hat, q, it, work, data, r, c):
         dx[i] = q1[i] - q[i]
     for i in range(n, dx.shape[0]):
         dx[i] = 0.0
-    work.saved[:] = work.R
+    R, saved = work.R, work.saved
+    for i in range(R.shape[0]):  # loops, not slices: a slice assignment compiles its shape-error message
+        saved[i] = R[i]
     apply_increment(dx, q1, v1, a1, aa1, lam_hat, it)
-    _evaluate(eq, q1, a1, lam_hat, it, work.R, data, False)
-    r_rest, c_rest = residual_norms(work.R, n, it)
+    _evaluate(eq, q1, a1, lam_hat, it, R, data, False)
+    r_rest, c_rest = residual_norms(R, n, it)
     if r_rest < r:
-        _evaluate(eq, q1, a1, lam_hat, it, work.R, data, True)
+        _evaluate(eq, q1, a1, lam_hat, it, R, data, True)
         return r_rest, c_rest
     for i in range(dx.shape[0]):
         dx[i] = -dx[i]
     apply_increment(dx, q1, v1, a1, aa1, lam_hat, it)
-    work.R[:] = work.saved
+    for i in range(R.shape[0]):
+        R[i] = saved[i]
     return r, c
 
 
