@@ -250,49 +250,29 @@ def _solve(model, quiet: bool, watch, out: Path, resume: bool = False, checkpoin
     that stopped early (the Results up to then or None, Stopped saying why).
 
     The kernels are compiled (or loaded from the cache) first, by a warm-up on the same structure
-    (ancf.compile_cache.warm_up), so that the time of the analysis leaves compiling out; what
+    (ancf.compile_cache.warm_up_for), so that the time of the analysis leaves compiling out; what
     Numba still compiles during the analysis is taken off its time too."""
-    from ancf.compile_cache import warm_up
+    from ancf.compile_cache import warm_up_for
     from ancf.io.checkpoint import checkpoint_path, load_checkpoint, save_checkpoint
     from ancf.io.results import Results
-    from ancf.solvers.generalized_alpha import solve_dynamic
-    from ancf.solvers.static import solve_static
 
     system, analysis = model.system, model.analysis
-    dynamic = analysis.kind == "dynamic"
-    if analysis.kind == "modal":
-        if analysis.about == "static":
-            warm_up(system.structure, system.integration, "static", newton=analysis.static.newton)
-        return _modes(system, analysis, watch), None
-    warm_up(
-        system.structure,
-        system.integration,
-        analysis.kind,
-        newton=analysis.newton,
-        integrator=analysis.integrator if dynamic else None,
-        step=analysis.step if dynamic else 0.01,
-    )
+    warm_up_for(system, analysis)
     compiled, start = watch.seconds, time.perf_counter()
 
-    def solve_time():
-        return time.perf_counter() - start - watch.compiled_since(compiled)
+    def timed(results):
+        results.statistics["wall_time_s"] = time.perf_counter() - start - watch.compiled_since(compiled)
+        return results
 
-    if not dynamic:
-        sol = solve_static(system, load_steps=analysis.load_steps, newton=analysis.newton)
-        return Results.from_static(sol, solve_time()), None
+    if analysis.kind != "dynamic":
+        return timed(analysis.solve(system)), None
     shown = not quiet and sys.stderr.isatty()
     saved = checkpoint_path(out)
     try:
         with _ctrl_c_as_keyboard_interrupt():
-            traj = solve_dynamic(
+            results = analysis.solve(
                 system,
-                analysis.t_end,
-                analysis.step,
-                integrator=analysis.integrator,
-                newton=analysis.newton,
-                output_times=analysis.output_times,
                 progress=_progress(analysis.t_end) if shown else None,
-                step_history=False,  # counts only: memory does not grow with the steps
                 checkpoint=lambda state: save_checkpoint(saved, model.source, state),
                 checkpoint_seconds=checkpoint_every,
                 resume=load_checkpoint(saved, model.source) if resume else None,
@@ -300,12 +280,12 @@ def _solve(model, quiet: bool, watch, out: Path, resume: bool = False, checkpoin
         saved.unlink(missing_ok=True)  # the run is whole: nothing to resume
     except (SolverError, KeyboardInterrupt) as err:
         kept = getattr(err, "trajectory", None)  # solve_dynamic keeps the output reached (SolverError, Interrupted)
-        partial = Results.from_trajectory(kept, solve_time()) if kept is not None and len(kept.t) else None
+        partial = timed(Results.from_trajectory(kept)) if kept is not None and len(kept.t) else None
         return partial, _stopped(err)
     finally:
         if shown:
             print(file=sys.stderr)
-    return Results.from_trajectory(traj, solve_time()), None
+    return timed(results), None
 
 
 @contextmanager
@@ -335,20 +315,6 @@ def _stopped(err: BaseException) -> "Stopped":
         return Stopped(INTERRUPTED, 130)
     message = re.sub(r"\s*Output instants kept in err\.trajectory: \d+\.?$", "", str(err)).rstrip(".")
     return Stopped(f"solver failed: {message}", 1)
-
-
-def _modes(system, analysis, watch):
-    """The modal analysis: the lowest modes about the reference state or the static equilibrium."""
-    from ancf.io.results import Results
-    from ancf.solvers.modal import linear_modes
-    from ancf.solvers.static import solve_static
-
-    compiled, start = watch.seconds, time.perf_counter()
-    about = None
-    if analysis.about == "static":
-        about = solve_static(system, load_steps=analysis.static.load_steps, newton=analysis.static.newton)
-    modes = linear_modes(system, analysis.modes, about=about)
-    return Results.from_modes(modes, system, time.perf_counter() - start - watch.compiled_since(compiled))
 
 
 def _statistics(results) -> str:

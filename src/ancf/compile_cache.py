@@ -203,6 +203,16 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
     return True
 
 
+def warm_up_for(system, analysis) -> bool:
+    """warm_up for the analysis of a model file (ancf.io.model_file: static, dynamic or modal)."""
+    if analysis.kind == "dynamic":
+        return warm_up(
+            system.structure, system.integration, "dynamic", analysis.newton, analysis.integrator, analysis.step
+        )
+    newton = analysis.static.newton if analysis.kind == "modal" else analysis.newton
+    return warm_up(system.structure, system.integration, "static", newton=newton)
+
+
 def _chain(joint_method: str, support: str):
     """Two beams in a line under gravity, supported at one end (pinned: the stepped beam, coarse)."""
     from ancf.model import Structure

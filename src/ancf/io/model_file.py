@@ -21,9 +21,9 @@ from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
 from ancf.mesh import GeometryWarning, build_mesh
 from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
-from ancf.solvers.generalized_alpha import GeneralizedAlpha
+from ancf.solvers.generalized_alpha import GeneralizedAlpha, solve_dynamic
 from ancf.solvers.newton import Newton
-from ancf.solvers.static import STATIC_NEWTON
+from ancf.solvers.static import STATIC_NEWTON, solve_static
 from ancf.system import System
 
 _REQUIRED = object()
@@ -68,6 +68,12 @@ class StaticAnalysis:
             "max_iterations": self.newton.max_iterations,
         }
 
+    def solve(self, system: System):
+        """The equilibrium, as Results (their wall time left for the caller to set)."""
+        from ancf.io.results import Results
+
+        return Results.from_static(solve_static(system, load_steps=self.load_steps, newton=self.newton))
+
 
 @dataclass(frozen=True)
 class DynamicAnalysis:
@@ -93,6 +99,18 @@ class DynamicAnalysis:
             "max_iterations": self.newton.max_iterations,
             "output_times": None if self.output_times is None else list(self.output_times),
         }
+
+    def solve(self, system: System, progress=None, checkpoint=None, checkpoint_seconds=60.0, resume=None):
+        """The motion at the output instants, as Results; the steps are counted, not recorded (memory
+        does not grow with them). SolverError and Interrupted keep the output reached in err.trajectory."""
+        from ancf.io.results import Results
+
+        trajectory = solve_dynamic(
+            system, self.t_end, self.step, integrator=self.integrator, newton=self.newton,
+            output_times=self.output_times, progress=progress, step_history=False, checkpoint=checkpoint,
+            checkpoint_seconds=checkpoint_seconds, resume=resume,
+        )  # fmt: skip
+        return Results.from_trajectory(trajectory)
 
     def until(self, t_end: float) -> "DynamicAnalysis":
         """The same analysis stopped at t_end: later output instants are dropped and t_end is added."""
@@ -121,6 +139,16 @@ class ModalAnalysis:
         if self.about == "static":
             settings.update({k: v for k, v in self.static.settings().items() if k != "type"})
         return settings
+
+    def solve(self, system: System):
+        """The modes with the state they are about, as Results."""
+        from ancf.io.results import Results
+        from ancf.solvers.modal import linear_modes
+
+        about = None
+        if self.about == "static":
+            about = solve_static(system, load_steps=self.static.load_steps, newton=self.static.newton)
+        return Results.from_modes(linear_modes(system, self.modes, about=about), system)
 
 
 @dataclass(frozen=True)

@@ -89,7 +89,7 @@ def _read_model_text(task: Task, directory: Path):
 def _warm_up_once(model) -> None:
     """Compile (or load from Numba's cache) the kernels of this kind of model, once per worker
     process: later runs of the same kind find them in memory."""
-    from ancf.compile_cache import warm_up
+    from ancf.compile_cache import warm_up_for
 
     system, analysis = model.system, model.analysis
     if analysis.kind == "modal" and analysis.about == "reference":
@@ -103,11 +103,7 @@ def _warm_up_once(model) -> None:
     )
     if key in _WARMED_UP:
         return
-    if analysis.kind == "dynamic":
-        warm_up(system.structure, system.integration, "dynamic", analysis.newton, analysis.integrator, analysis.step)
-    else:
-        newton = analysis.static.newton if analysis.kind == "modal" else analysis.newton
-        warm_up(system.structure, system.integration, "static", newton=newton)
+    warm_up_for(system, analysis)
     _WARMED_UP.add(key)
 
 
@@ -115,38 +111,12 @@ def _solve(model):
     """Run the analysis the model's [analysis] table asks for (as `ancf run` does) and return its
     Results; the statistics' wall_time_s leaves out compiling, compile_time_s is that."""
     from ancf.compile_cache import CompileWatch
-    from ancf.io.results import Results
-    from ancf.solvers.generalized_alpha import solve_dynamic
-    from ancf.solvers.modal import linear_modes
-    from ancf.solvers.static import solve_static
 
-    system, analysis = model.system, model.analysis
     with CompileWatch() as watch:
         _warm_up_once(model)
         compiled, start = watch.seconds, time.perf_counter()
-
-        def solve_time():
-            return time.perf_counter() - start - watch.compiled_since(compiled)
-
-        if analysis.kind == "modal":
-            about = None
-            if analysis.about == "static":
-                about = solve_static(system, load_steps=analysis.static.load_steps, newton=analysis.static.newton)
-            results = Results.from_modes(linear_modes(system, analysis.modes, about=about), system, solve_time())
-        elif analysis.kind == "static":
-            sol = solve_static(system, load_steps=analysis.load_steps, newton=analysis.newton)
-            results = Results.from_static(sol, solve_time())
-        else:
-            traj = solve_dynamic(
-                system,
-                analysis.t_end,
-                analysis.step,
-                integrator=analysis.integrator,
-                newton=analysis.newton,
-                output_times=analysis.output_times,
-                step_history=False,
-            )
-            results = Results.from_trajectory(traj, solve_time())
+        results = model.analysis.solve(model.system)
+        results.statistics["wall_time_s"] = time.perf_counter() - start - watch.compiled_since(compiled)
     results.statistics["compile_time_s"] = watch.seconds
     return results
 
