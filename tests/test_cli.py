@@ -13,6 +13,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from specializations import SPECIALIZATIONS
 
 import ancf
 from ancf import cli, compile_cache
@@ -544,38 +545,28 @@ def test_compiling_is_announced_once_and_timed_apart_from_the_analysis(tmp_path)
     assert quiet.returncode == 0 and quiet.stdout == quiet.stderr == ""
 
 
-COVERAGE = """
-import sys
-from numba.core.dispatcher import Dispatcher
-from ancf.compile_cache import warm_up
+COVERAGE = (
+    SPECIALIZATIONS
+    + """
+from ancf.compile_cache import warm_up_for
 from ancf.io import read_model
-from ancf.solvers.generalized_alpha import solve_dynamic
-from ancf.solvers.static import solve_static
-
-def specializations():
-    return {
-        (name, key): len(value.overloads)
-        for name, module in list(sys.modules.items()) if name.startswith("ancf")
-        for key, value in vars(module).items() if isinstance(value, Dispatcher)
-    }
 
 model = read_model(sys.argv[1])
 s, a = model.system, model.analysis
-dynamic = a.kind == "dynamic"
-integrator, step = (a.integrator, a.step) if dynamic else (None, 0.01)
-assert warm_up(s.structure, s.integration, a.kind, a.newton, integrator, step)
+assert warm_up_for(s, a)
 before = specializations()
-if dynamic:
+if a.kind == "dynamic":
     a = a.until(3 * a.step)
     for progress in (None, lambda t: None):  # `ancf run` shows progress in a terminal, not in a pipe
-        solve_dynamic(s, a.t_end, a.step, a.integrator, a.newton, a.output_times, progress=progress)
+        a.solve(s, progress=progress)
 else:
-    solve_static(s, a.load_steps, a.newton)
+    a.solve(s)
 print("specialized during the analysis:", {k: n for k, n in specializations().items() if n != before.get(k, 0)})
 """
+)
 
 
-@pytest.mark.parametrize("example", ["stepped_beam", "folded_beam", "l_frame", "braced_frame"])
+@pytest.mark.parametrize("example", ["stepped_beam", "folded_beam", "l_frame", "braced_frame", "portal_modes"])
 def test_the_warm_up_of_a_run_has_every_kernel_its_analysis_calls(example):
     """In a fresh process the warm-up of `ancf run` loads (or compiles) every specialization of the
     compiled functions that the analysis then calls: none is added during the analysis."""

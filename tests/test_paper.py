@@ -6,6 +6,7 @@ import sys
 import time
 
 import pytest
+from specializations import SPECIALIZATIONS
 
 from ancf.studies import paper2019
 
@@ -132,17 +133,11 @@ def test_main_parses_arguments(monkeypatch, tmp_path):
         paper2019.main(["--out", str(tmp_path / "z"), "--no-progress"])  # the old flag: a usage error
 
 
-STUDY_COVERAGE = """
-import sys
-from numba.core.dispatcher import Dispatcher
+STUDY_COVERAGE = (
+    SPECIALIZATIONS
+    + """
 from ancf.studies import paper2019
 
-def specializations():
-    return {
-        (name, key): len(value.overloads)
-        for name, module in list(sys.modules.items()) if name.startswith("ancf")
-        for key, value in vars(module).items() if isinstance(value, Dispatcher)
-    }
 
 cases = paper2019.study_cases((0.002,), (4,), (8,), (-90.0,), paper2019.METHODS, paper2019.INTEGRATIONS)
 paper2019.warm_up_kinds(cases)
@@ -151,6 +146,7 @@ for case in cases:
     paper2019.run_case(paper2019.replace(case, t_end=3 * case.step))
 print({k: n for k, n in specializations().items() if n != before.get(k, 0)})
 """
+)
 
 
 def test_the_studys_warm_up_has_every_kernel_its_runs_call():

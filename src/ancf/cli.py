@@ -479,14 +479,21 @@ def warm_up_command(args) -> int:
     return 0
 
 
-def plot(args) -> int:
-    """`ancf plot`: figures of a results.h5 file."""
+def _matplotlib_for(command: str) -> None:
+    """Matplotlib without a display (files only), or a usage error saying how to install it."""
     try:
         import matplotlib
 
         matplotlib.use("Agg")
     except ImportError:
-        raise UsageError("'ancf plot' needs matplotlib, which is not installed: pip install 'ancf[plot]'") from None
+        raise UsageError(
+            f"'ancf {command}' needs matplotlib, which is not installed: pip install 'ancf[plot]'"
+        ) from None
+
+
+def plot(args) -> int:
+    """`ancf plot`: figures of a results.h5 file."""
+    _matplotlib_for("plot")
     from ancf.io.figures import write_figures
 
     try:
@@ -501,12 +508,7 @@ def plot(args) -> int:
 
 def animate_command(args) -> int:
     """`ancf animate`: a GIF or MP4 of a results.h5 file's deformed shape over time (or its modes)."""
-    try:
-        import matplotlib
-
-        matplotlib.use("Agg")
-    except ImportError:
-        raise UsageError("'ancf animate' needs matplotlib, which is not installed: pip install 'ancf[plot]'") from None
+    _matplotlib_for("animate")
     from ancf.io.animation import animate
 
     if args.fps <= 0 or args.max_frames <= 0:
