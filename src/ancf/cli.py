@@ -529,7 +529,19 @@ def paper(args) -> int:
     """Reproduce the reference study: joint_strains.csv, figures and report.md in args.out."""
     from ancf.studies.paper2019 import run_paper
 
-    run = run_paper(args.out, quick=args.quick, progress=not args.quiet, workers=args.workers)
+    if args.scheduler is not None:
+        from ancf.sweep.run import MissingDependency, require_dependencies
+
+        try:
+            require_dependencies()
+        except MissingDependency as err:
+            raise UsageError(f"--scheduler: {err}") from None
+    try:
+        run = run_paper(
+            args.out, quick=args.quick, progress=not args.quiet, workers=args.workers, scheduler=args.scheduler
+        )
+    except OSError as err:  # a scheduler that cannot be reached
+        raise UsageError(err) from None
     failed = [r for r in run.results if not r.completed]
     for r in failed:
         print(f"ancf: run did not complete: {r}", file=sys.stderr)
@@ -611,6 +623,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", default="results/paper", help="output directory (default results/paper)")
     p.add_argument("--quick", action="store_true", help="skip the converged references (a few minutes)")
     p.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the study's runs on the Dask cluster at ADDRESS (tcp://host:8786), or 'local' for a LocalCluster "
+        "of --workers processes (needs the sweep extra); the results are the same as without",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress display")
     p.set_defaults(command=paper)
     p = commands.add_parser(

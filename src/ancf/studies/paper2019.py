@@ -18,6 +18,7 @@ import tempfile
 import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -389,6 +390,33 @@ def _map(fn: Callable, items: Sequence, workers: int, on_done: Callable, warm: S
     return results
 
 
+def _map_on_dask(client, fn: Callable, items: Sequence, on_done: Callable) -> list:
+    """fn over items as tasks of a dask.distributed cluster, in the items' order; on_done as each ends."""
+    from dask.distributed import as_completed
+
+    futures = {client.submit(fn, it, pure=False): j for j, it in enumerate(items)}
+    results = [None] * len(items)
+    for future in as_completed(futures):
+        results[futures[future]] = future.result()
+        on_done(results[futures[future]])
+    return results
+
+
+@contextmanager
+def _runner(workers: int, warm: Sequence[Case], scheduler: str | None):
+    """map(fn, items, on_done) for the study: in this process (workers <= 1), a process pool of
+    `workers`, or the Dask cluster at `scheduler` ("local": a LocalCluster of `workers` processes),
+    each worker first loading the kernels of the cases `warm` (warm_up_kinds)."""
+    if scheduler is None:
+        yield lambda fn, items, on_done: _map(fn, items, workers, on_done, warm)
+        return
+    from ancf.sweep.cluster import dask_client
+
+    with dask_client(None if scheduler == "local" else scheduler, workers) as (client, _):
+        client.run(warm_up_kinds, list(warm))
+        yield lambda fn, items, on_done: _map_on_dask(client, fn, items, on_done)
+
+
 def _run_check(item: tuple[str, Case]) -> tuple[str, RunResult]:
     name, case = item
     return name, run_case(case)
@@ -421,8 +449,11 @@ def run_paper(
     angles: Iterable[float] = ANGLES,
     methods: Iterable[str] = METHODS,
     integrations: Iterable[str] = INTEGRATIONS,
+    scheduler: str | None = None,
 ) -> PaperRun:
-    """Run the study (quick: without the converged references) and write out_dir atomically."""
+    """Run the study (quick: without the converged references) and write out_dir atomically; its
+    runs in `workers` processes, or on the Dask cluster at `scheduler` ("local": a LocalCluster of
+    `workers` processes; needs the sweep extra)."""
     out_dir = Path(out_dir)
     t0 = time.perf_counter()
     cases = study_cases(heights, straight_elements, folded_elements, angles, methods, integrations)
@@ -437,43 +468,40 @@ def run_paper(
     if progress:
         done_how = f"compiled in {watch.seconds:.1f} s" if watch.count else "loaded from the cache"
         print(f"kernels {done_how} ({compile_wall:.1f} s, in no run's time below)", file=sys.stderr, flush=True)
-    t_study = time.perf_counter()
-    order = sorted(range(len(cases)), key=lambda j: -cases[j].cost())
-    done = _map(run_case, [cases[j] for j in order], workers, lambda r: bar(_describe(r)), warm=cases)
-    results = [None] * len(cases)
-    for j, r in zip(order, done):
-        results[j] = r
-    study_wall = time.perf_counter() - t_study
+    with _runner(workers, cases, scheduler) as map_:
+        t_study = time.perf_counter()
+        order = sorted(range(len(cases)), key=lambda j: -cases[j].cost())
+        done = map_(run_case, [cases[j] for j in order], lambda r: bar(_describe(r)))
+        results = [None] * len(cases)
+        for j, r in zip(order, done):
+            results[j] = r
+        study_wall = time.perf_counter() - t_study
 
-    references: dict = {}
-    t1 = time.perf_counter()
-    if not quick:
+        references: dict = {}
+        t1 = time.perf_counter()
+        if not quick:
 
-        def ladder_done(ref: Reference):
-            h = ref.step
-            state = "converged" if ref.converged else "NOT converged"
-            bar(
-                f"reference {ref.key[0]} {ref.key[1]:g}: {state} at h={h:.3g} (spread {100 * ref.spread:.2f} %)"
-                f"  {ref.wall_time_s:6.2f} s" + (f"  {len(ref.failures)} FAILED runs" if ref.failures else "")
+            def ladder_done(ref: Reference):
+                h = ref.step
+                state = "converged" if ref.converged else "NOT converged"
+                bar(
+                    f"reference {ref.key[0]} {ref.key[1]:g}: {state} at h={h:.3g} (spread {100 * ref.spread:.2f} %)"
+                    f"  {ref.wall_time_s:6.2f} s" + (f"  {len(ref.failures)} FAILED runs" if ref.failures else "")
+                )
+
+            # the folded ladders are the longest: start them first
+            order_k = sorted(keys, key=lambda k: k[0] == "straight")
+            refs = map_(converge_reference, order_k, ladder_done)
+            references = {r.key: r for r in refs}
+            checks = [(k, item) for k in order_k for item in reference_checks(references[k])]
+            checks.sort(key=lambda c: -c[1][1].cost())
+            check_results = map_(
+                _run_check, [c[1] for c in checks], lambda nr: bar(f"check {nr[0]:18s} {_describe(nr[1])}")
             )
-
-        # the folded ladders are the longest: start them first
-        order_k = sorted(keys, key=lambda k: k[0] == "straight")
-        refs = _map(converge_reference, order_k, workers, ladder_done, warm=cases)
-        references = {r.key: r for r in refs}
-        checks = [(k, item) for k in order_k for item in reference_checks(references[k])]
-        checks.sort(key=lambda c: -c[1][1].cost())
-        check_results = _map(
-            _run_check,
-            [c[1] for c in checks],
-            workers,
-            lambda nr: bar(f"check {nr[0]:18s} {_describe(nr[1])}"),
-            warm=cases,
-        )
-        for (k, _), (name, r) in zip(checks, check_results):
-            (fl, fr), (kl, kr) = r.strain["force"], r.strain["kinematic"]
-            references[k].checks[name] = (fl, fr, kl, kr, r.wall_time_s, r.completed, r.step_reductions)
-    ref_wall = time.perf_counter() - t1
+            for (k, _), (name, r) in zip(checks, check_results):
+                (fl, fr), (kl, kr) = r.strain["force"], r.strain["kinematic"]
+                references[k].checks[name] = (fl, fr, kl, kr, r.wall_time_s, r.completed, r.step_reductions)
+        ref_wall = time.perf_counter() - t1
 
     rows = csv_rows(results, references)
     run = PaperRun(out_dir, results, references, rows, 0.0, study_wall, ref_wall, compile_wall)
