@@ -115,3 +115,64 @@ def test_motions_the_supports_or_joints_forbid_are_refused():
     bent[system.cmap.dofs[system.cmap.block_of(ends[-1], "r_s")][0]] += 0.1  # BC (along y) turns alone
     with pytest.raises(ValueError, match="violates the joints' constraints"):
         ancf.solve_dynamic(system, 0.01, 1e-3, initial=(system.q0, bent))
+
+
+FREE_BEAM = """
+[[materials]]
+name = "steel"
+E = 2.0e11
+density = 7800.0
+
+[[sections]]
+name = "S"
+width = 0.02
+height = 0.02
+
+[[members]]
+name = "beam"
+start = [0.0, 0.0]
+end = [1.0, 0.0]
+section = "S"
+material = "steel"
+elements = 4
+
+[analysis]
+type = "dynamic"
+t_end = 0.1
+step = 0.001
+rho_inf = 1.0
+output_times = [0.1]
+velocity = [2.0, -1.0]
+"""
+
+
+def test_a_model_file_sets_the_beam_moving(tmp_path):
+    from ancf.io import read_model
+
+    path = tmp_path / "free.toml"
+    path.write_text(FREE_BEAM)
+    model = read_model(path)
+    assert model.analysis.velocity == (2.0, -1.0) and model.analysis.settings()["velocity"] == [2.0, -1.0]
+    results = model.analysis.solve(model.system)
+    moved = results.members["beam"].position[-1] - results.reference_position("beam", results.members["beam"].s)
+    np.testing.assert_allclose(moved, np.tile([0.2, -0.1], (len(moved), 1)), rtol=0, atol=1e-12)
+
+
+def test_a_model_file_starts_from_the_static_equilibrium_and_refuses_a_motion_its_supports_forbid(tmp_path):
+    from ancf.io import read_model
+
+    clamped = FREE_BEAM.replace(
+        "[analysis]",
+        '[[supports]]\npoint = [0.0, 0.0]\nkind = "clamped"\n\n[loads]\ngravity = [0.0, -9.81]\n\n[analysis]',
+    )
+    path = tmp_path / "clamped.toml"
+    path.write_text(clamped)
+    with pytest.raises(
+        ancf.ModelError, match=r"analysis\.velocity: the supports keep the structure from this rigid motion"
+    ):
+        read_model(path)
+    path.write_text(clamped.replace("velocity = [2.0, -1.0]", 'start = "static"'))
+    model = read_model(path)
+    results = model.analysis.solve(model.system)
+    static = ancf.solve_static(model.system)
+    assert np.abs(results.q[-1] - static.q).max() < 1e-6 * np.abs(static.q - model.system.q0).max()

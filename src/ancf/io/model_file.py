@@ -19,6 +19,7 @@ from typing import ClassVar
 
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
+from ancf.initial import rigid_velocity
 from ancf.mesh import GeometryWarning, build_mesh
 from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
 from ancf.solvers.generalized_alpha import GeneralizedAlpha, solve_dynamic
@@ -84,8 +85,13 @@ class DynamicAnalysis:
     integrator: GeneralizedAlpha
     newton: Newton
     output_times: tuple[float, ...] | None
+    start: str = "rest"  # or "static": from the static equilibrium under the loads
+    velocity: tuple[float, float] = (0.0, 0.0)  # initial rigid motion: translation [m/s] ...
+    angular_velocity: float = 0.0  # ... and rotation [rad/s] about the point `about`
+    about: tuple[float, float] = (0.0, 0.0)
 
     kind: ClassVar[str] = "dynamic"
+    STARTS: ClassVar[tuple[str, ...]] = ("rest", "static")
 
     def settings(self) -> dict:
         """The settings under their model-file keys (output_times None: every step)."""
@@ -98,7 +104,19 @@ class DynamicAnalysis:
             "newton_xtol": self.newton.xtol,
             "max_iterations": self.newton.max_iterations,
             "output_times": None if self.output_times is None else list(self.output_times),
+            "start": self.start,
+            "velocity": list(self.velocity),
+            "angular_velocity": self.angular_velocity,
+            "about": list(self.about),
         }
+
+    def initial(self, system: System):
+        """(q, v) at t = 0, or None for rest in the undeformed state."""
+        moving = self.velocity != (0.0, 0.0) or self.angular_velocity != 0.0
+        if self.start == "rest" and not moving:
+            return None
+        q = solve_static(system).q if self.start == "static" else system.q0
+        return q, rigid_velocity(system, self.velocity, self.angular_velocity, self.about, q=q)
 
     def solve(self, system: System, progress=None, checkpoint=None, checkpoint_seconds=60.0, resume=None):
         """The motion at the output instants, as Results; the steps are counted, not recorded (memory
@@ -108,7 +126,7 @@ class DynamicAnalysis:
         trajectory = solve_dynamic(
             system, self.t_end, self.step, integrator=self.integrator, newton=self.newton,
             output_times=self.output_times, progress=progress, step_history=False, checkpoint=checkpoint,
-            checkpoint_seconds=checkpoint_seconds, resume=resume,
+            checkpoint_seconds=checkpoint_seconds, resume=resume, initial=self.initial(system),
         )  # fmt: skip
         return Results.from_trajectory(trajectory)
 
@@ -650,6 +668,10 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
         "max_iterations",
         "output_times",
         "output_every",
+        "start",
+        "velocity",
+        "angular_velocity",
+        "about",
     )
     t_end, step = t.get("t_end", _positive, _REQUIRED), t.get("step", _positive, _REQUIRED)
     if step > t_end:
@@ -661,7 +683,19 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
         max_iterations=t.get("max_iterations", _iterations, d.max_iterations),
     )
     integrator = _wrapped(t, "rho_inf", GeneralizedAlpha, rho_inf=rho_inf)
-    return DynamicAnalysis(t_end, step, integrator, newton, _output_times(t, t_end, step, system.N))
+    start = t.get("start", _one_of(*DynamicAnalysis.STARTS), "rest")
+    velocity, about = t.get("velocity", _pair, (0.0, 0.0)), t.get("about", _pair, (0.0, 0.0))
+    angular_velocity = t.get("angular_velocity", _finite, 0.0)
+    try:  # the supports may forbid the motion: say so now, not after the static start
+        if velocity != (0.0, 0.0) or angular_velocity != 0.0:
+            rigid_velocity(system, velocity, angular_velocity, about)
+    except ValueError as err:
+        key = "velocity" if velocity != (0.0, 0.0) else "angular_velocity"
+        raise t.error(key, str(err).removeprefix("rigid_velocity: ")) from None
+    output_times = _output_times(t, t_end, step, system.N)
+    return DynamicAnalysis(
+        t_end, step, integrator, newton, output_times, start, velocity, angular_velocity, about
+    )  # fmt: skip
 
 
 def read_model(path) -> Model:
