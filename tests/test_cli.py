@@ -351,6 +351,12 @@ def test_a_modal_run_prints_and_writes_the_frequencies(tmp_path):
     assert (tmp_path / "out" / "modes.pvd").exists()
 
 
+def test_modes_about_the_reference_print_no_joint_strains(tmp_path):
+    proc = ancf_cli("run", EXAMPLES / "portal_modes.toml", "--out", tmp_path / "out")
+    assert proc.returncode == 0, proc.stderr
+    assert "modes about the reference state:" in proc.stdout and "joint strains" not in proc.stdout
+
+
 def test_console_script():
     script = Path(sys.executable).with_name("ancf")
     if not script.exists():

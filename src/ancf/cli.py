@@ -350,6 +350,8 @@ def _print_summary(model, results, out: Path) -> None:
         for k, (f, w) in enumerate(zip(results.modes.frequency, results.modes.omega), start=1):
             print(f"  mode {k:2d}  {f:12.6g} Hz  {w:12.6g} rad/s")
     shown = range(len(results.t)) if len(results.t) <= MAX_PRINTED_INSTANTS else [len(results.t) - 1]
+    if results.modes is not None and results.modes.about is None:
+        shown = []  # the undeformed reference: no joint strains to show
     any_sides = False
     for i in shown:
         t, sides = results.t[i], results.sides.at(i)
