@@ -162,8 +162,8 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
 
     It runs a fresh System of the same structure with its loads scaled by GENTLE (the same element
     types, joint methods and linear solver, hence the same compiled specializations) for one load
-    step, or one time step in a compiled stretch and one from Python (the two ways solve_dynamic
-    steps), without halvings or bisections. Whether that converges does not matter: a failure
+    step, or one time step (one compiled entry, _advance, takes the compiled stretches and the
+    steps the Python loop halves), without halvings or bisections. Whether that converges does not matter: a failure
     here is left for the analysis itself to report. False if the structure was refused (a
     ModelError, say a mechanism: then nothing was compiled but the set-up), or for another kind.
     """
@@ -190,13 +190,10 @@ def warm_up(structure, integration: str, kind: str, newton=None, integrator=None
             Results.from_static(sol, 0.0)
             return True
         newton = newton or Newton()
-        for compiled in (True, False):  # the compiled stretches, and the Python loop that halves steps
-            try:  # t = 0 is recorded before the step, so a failed step still leaves an instant
-                traj = solve_dynamic(
-                    system, step, step, integrator, newton, [0.0, step], max_step_halvings=0, compiled=compiled
-                )
-            except SolverError as err:
-                traj = err.trajectory
+        try:  # t = 0 is recorded before the step, so a failed step still leaves an instant
+            traj = solve_dynamic(system, step, step, integrator, newton, [0.0, step], max_step_halvings=0)
+        except SolverError as err:
+            traj = err.trajectory
         Results.from_trajectory(traj, 0.0)
     except (ModelError, ArithmeticError, ValueError):
         return False  # the analysis itself says what is wrong

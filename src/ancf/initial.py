@@ -16,29 +16,23 @@ def rigid_velocity(system: System, velocity=(0.0, 0.0), angular_velocity: float 
     ValueError if supports or other fixed coordinates keep the structure from that motion."""
     q = system.q0 if q is None else np.asarray(q, dtype=float)
     cmap, w = system.cmap, float(angular_velocity)
-    rows, cols, values, target, block_of_row = [], [], [], [], []
-    for b in range(cmap.block_name.shape[0]):
-        value = cmap.block_values(q, b)
-        if cmap.block_name[b] == POSITION:
-            wanted = np.asarray(velocity, float) + w * np.array([-(value[1] - about[1]), value[0] - about[0]])
-        elif cmap.block_name[b] == SLOPE:
-            wanted = w * np.array([-value[1], value[0]])
-        else:
-            raise ValueError(f"rigid_velocity: a coordinate block {cmap.block_name[b]!r} is no position or slope")
-        dofs = cmap.dofs[b]
-        for i in range(wanted.shape[0]):
-            for j in np.flatnonzero(dofs >= 0):
-                rows.append(len(target))
-                cols.append(dofs[j])
-                values.append(cmap.T[b][i, j])
-            target.append(wanted[i])
-            block_of_row.append(b)
-    B = sp.csr_matrix((values, (rows, cols)), shape=(len(target), system.n))
-    target = np.array(target)
+    position, slope = cmap.block_name == POSITION, cmap.block_name == SLOPE
+    if not np.all(position | slope):
+        raise ValueError("rigid_velocity: the structure has coordinate blocks that are no position or slope")
+    used = cmap.dofs >= 0
+    value = np.einsum("bij,bj->bi", cmap.T, np.where(used, q[np.maximum(cmap.dofs, 0)], 0.0)) + cmap.offset
+    # w x r for every block; positions also the translation and w x (-about)
+    target = w * np.stack([-value[:, 1], value[:, 0]], axis=1)
+    target[position] += np.asarray(velocity, float) + w * np.array([about[1], -about[0]])
+    # the equations block = T q~[dofs]: a row per block value, a column per reduced coordinate used
+    blocks, width = cmap.dofs.shape
+    b, i, j = np.nonzero(np.broadcast_to(used[:, None, :], (blocks, width, width)))
+    B = sp.csr_matrix((cmap.T[b, i, j], (b * width + i, cmap.dofs[b, j])), shape=(blocks * width, system.n))
+    target = target.ravel()
     v = scipy.sparse.linalg.spsolve((B.T @ B).tocsc(), B.T @ target)
     miss = np.abs(B @ v - target)
     if miss.max(initial=0.0) > 1e-9 * (1.0 + np.abs(target).max(initial=0.0)):
-        x, y = system.mesh.node_xy[cmap.block_node[block_of_row[int(np.argmax(miss))]]]
+        x, y = system.mesh.node_xy[cmap.block_node[int(np.argmax(miss)) // width]]
         raise ValueError(
             f"rigid_velocity: the supports keep the structure from this rigid motion (it would move the "
             f"fixed coordinates at ({x:g}, {y:g}))"
