@@ -47,7 +47,7 @@ def element_arrays(element_type: ElementType, group: ElementGroup, mesh: Mesh, c
     properties = {p: np.array([getattr(m, p) for m in members], dtype=float)[member] for p in t.properties}
     parameters = t.parameters(mesh.element_length[els], properties, integration)
     c, nb = t.coordinates, len(t.blocks)
-    sizes = np.array([size for _, size in t.blocks] * t.nodes)
+    sizes = np.array([b.size for b in t.blocks] * t.nodes)
     starts = np.concatenate([[0], np.cumsum(sizes)])
     blocks = (cmap.node_first_block[group.nodes][:, :, None] + np.arange(nb)).reshape(len(els), t.nodes * nb)
     dofs = np.concatenate([cmap.dofs[blocks[:, i], :size] for i, size in enumerate(sizes)], axis=1)

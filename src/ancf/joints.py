@@ -1,46 +1,33 @@
 """Joints and supports: how the member ends at a point are connected, as a constant linear map
-from reduced coordinates plus, for method C, constraints.
+from reduced coordinates plus, for method C, constraint rows.
 
-Every mesh node has the coordinate blocks of its element type. Two block names are understood
-here: "r", the position, and "r_s", the slope dr/ds. Each block is a constant linear function of
-at most as many reduced coordinates as it has values,
+Every mesh node has the coordinate blocks of its node type (ancf.elements.nodes). Each block is a
+constant linear function of at most as many reduced coordinates as it has values,
 
     block = T @ q~[dofs] + offset,
 
 which is the map ``q = B q~ + d`` stored block by block (docs/theory.md). The member ends at a
 point always share the position (bars join by their position only). A joint method then relates
-the slopes of the beam ends there:
+the orientation blocks (the slopes) of the beam ends there:
 
-- "transformation" (method T): one joint slope g; member i's slope is ``A^i g``, A^i the
-  constant rotation by its angle to the first member. A constant map, no constraint.
-- "constraint" (method C): each end keeps its own slope, and one nonlinear constraint per extra
-  member, ``r'_k x (A(theta) r'_j) = 0`` (ancf.constraints.SlopeAngle), fixes the angle.
-- "hinge": each end keeps its own slope: a pinned connection.
+- "transformation" (method T): one joint orientation g; member i's is the node type's constant
+  map of it (a slope: ``A^i g``, A^i the rotation between the members' axes). No constraint.
+- "constraint" (method C): each end keeps its own orientation, and the node type's constraint
+  kind keeps their relative orientation (in the plane, one angle per extra member).
+- "hinge": each end keeps its own orientation: a pinned connection.
 
 Supports act after the joint method: "pinned" fixes the position (offset only); "clamped" also
-keeps every slope at the point in its direction, ``r' = A t0 s`` with one coordinate s.
+keeps every vector of the orientation blocks at the point in its direction (the node type's clamp).
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 
+from ancf.elements.nodes import Block, NodeType
 from ancf.errors import ModelError
 from ancf.mesh import MemberEnd, Mesh
 from ancf.model import JOINT_METHODS
-
-POSITION, SLOPE = "r", "r_s"
-
-
-def rotation(theta: float) -> np.ndarray:
-    """The 2x2 rotation matrix A(theta)."""
-    c, s = np.cos(theta), np.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def angle_between(t_from: np.ndarray, t_to: np.ndarray) -> float:
-    """Counter-clockwise angle from direction t_from to direction t_to, in (-pi, pi]."""
-    return float(np.arctan2(t_from[0] * t_to[1] - t_from[1] * t_to[0], t_from @ t_to))
 
 
 @dataclass(frozen=True)
@@ -48,55 +35,62 @@ class JointInfo:
     """A joint: its point, the method, and the member ends it joins."""
 
     point: int
-    xy: tuple[float, float]
+    xy: tuple[float, ...]
     method: str
     ends: tuple[MemberEnd, ...]
 
 
 @dataclass(frozen=True)
-class SlopePair:
-    """A constraint r'_k x (A(theta) r'_j) = 0 between the slope blocks j and k of a joint."""
-
-    block_j: int
-    block_k: int
-    theta: float
-    joint: int
-
-
-@dataclass(frozen=True)
 class CoordinateMap:
-    """Reduced coordinates of a meshed structure, block by block, and the constraints between them."""
+    """Reduced coordinates of a meshed structure, block by block, and the constraint rows between them."""
 
     block_node: np.ndarray  # (blocks,) mesh node of each block
-    block_name: np.ndarray  # (blocks,) "r" or "r_s" ...
+    block_type: tuple[Block, ...]  # (blocks,) what each block is, of its node's type
+    node_type: tuple[NodeType, ...]  # (nodes,)
     node_first_block: np.ndarray  # (nodes + 1,) block range of each node
     dofs: np.ndarray  # (blocks, width) reduced coordinates, -1 unused
     T: np.ndarray  # (blocks, width, width) block = T[:, :] @ q[dofs] + offset
     offset: np.ndarray  # (blocks, width)
     q0: np.ndarray  # (n,) reduced coordinates of the undeformed structure
     joints: tuple[JointInfo, ...]
-    slope_pairs: tuple[SlopePair, ...]
+    constraint_rows: tuple  # rows of constraint kinds (ancf.constraints), method C's
 
     @property
     def n(self) -> int:
         return self.q0.shape[0]
 
-    def node_values(self, q: np.ndarray, node: int, rates: bool = False) -> np.ndarray:
-        """The coordinates of one mesh node at reduced coordinates q (rates: no offset)."""
+    def values(self, x: np.ndarray, blocks, rates: bool = False) -> np.ndarray:
+        """The values (..., k, width) of blocks (k,) at reduced values x (..., n), zero-padded past a
+        block's size (rates: velocities or accelerations, no offset)."""
+        blocks = np.asarray(blocks, dtype=np.int64)
+        dofs = self.dofs[blocks]
+        values = np.einsum("bij,...bj->...bi", self.T[blocks], np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0))
+        return values if rates else values + self.offset[blocks]
+
+    def node_values(self, x: np.ndarray, node: int, rates: bool = False) -> np.ndarray:
+        """The coordinates of one mesh node at reduced values x (rates: no offset)."""
         blocks = range(self.node_first_block[node], self.node_first_block[node + 1])
-        return np.concatenate([self.block_values(q, b, rates) for b in blocks])
+        v = self.values(x, list(blocks), rates)
+        return np.concatenate([v[..., i, : self.block_type[b].size] for i, b in enumerate(blocks)], axis=-1)
 
-    def block_values(self, q: np.ndarray, b: int, rates: bool = False) -> np.ndarray:
-        d = self.dofs[b]
-        v = self.T[b][:, d >= 0] @ q[d[d >= 0]]
-        return v if rates else v + self.offset[b]
+    def position_block(self, node: int) -> int:
+        """The position block of a mesh node."""
+        return int(self.node_first_block[node])
 
-    def block_of(self, node: int, name: str) -> int:
-        """The block `name` of a mesh node."""
-        for b in range(self.node_first_block[node], self.node_first_block[node + 1]):
-            if self.block_name[b] == name:
-                return b
-        raise KeyError(f"mesh node {node} has no block {name!r}")
+    def orientation_block(self, node: int) -> int | None:
+        """The orientation block (a slope) of a mesh node, None for a point (a bar's node)."""
+        t = self.node_type[node]
+        return None if t.orientation is None else int(self.node_first_block[node]) + t.block_index(t.orientation)
+
+    def distinct_orientations(self, nodes) -> list[int]:
+        """The orientation blocks of these nodes, one of each set that shares its coordinates (so one
+        where members meet rigidly by method T, one per beam at a hinge), in the order of the nodes."""
+        out: list[int] = []
+        for node in nodes:
+            b = self.orientation_block(node)
+            if b is not None and not any((self.dofs[b] == self.dofs[c]).all() for c in out):
+                out.append(b)
+        return out
 
 
 class _Builder:
@@ -104,17 +98,13 @@ class _Builder:
     numbers here; `numbered` renumbers them in the order in which mesh nodes first use them."""
 
     def __init__(self, mesh: Mesh):
-        types = [mesh.structure.members[m].element_type for m in range(len(mesh.structure.members))]
-        blocks_per_node = np.array([len(types[m].blocks) for m in mesh.node_member])
+        members = mesh.structure.members
+        self.node_type = tuple(members[m].element_type.node_type for m in mesh.node_member)
+        blocks_per_node = np.array([len(t.blocks) for t in self.node_type])
         self.node_first_block = np.concatenate([[0], np.cumsum(blocks_per_node)])
         self.block_node = np.repeat(np.arange(mesh.n_nodes), blocks_per_node)
-        names, sizes = [], []
-        for m, t in enumerate(types):
-            count = mesh.member_first_node[m + 1] - mesh.member_first_node[m]
-            names += [name for name, _ in t.blocks] * count
-            sizes += [size for _, size in t.blocks] * count
-        self.block_name = np.array(names)
-        self.block_size = np.array(sizes, dtype=np.int64)
+        self.block_type = tuple(block for t in self.node_type for block in t.blocks)
+        self.block_size = np.array([block.size for block in self.block_type], dtype=np.int64)
         width = int(self.block_size.max())
         B = self.block_node.shape[0]
         # every block starts with coordinates of its own: the reference value, identity map
@@ -126,17 +116,13 @@ class _Builder:
         self.T = np.zeros((B, width, width))
         self.T[:, np.arange(width), np.arange(width)] = 1.0
         self.offset = np.zeros((B, width))
-        reference = np.zeros((B, width))  # positions at the nodes, slopes along the members
-        for name, values in ((POSITION, mesh.node_xy), (SLOPE, mesh.node_direction)):
-            rows = self.block_name == name
-            reference[rows, : values.shape[1]] = values[self.block_node[rows]]
+        reference = np.zeros((B, width))  # the node types' reference values: positions, member frames
+        frames = mesh.member_frame[mesh.node_member]
+        for t in dict.fromkeys(self.node_type):
+            nodes = np.flatnonzero([nt is t for nt in self.node_type])
+            for i, value in enumerate(t.reference(mesh.node_position[nodes], frames[nodes])):
+                reference[self.node_first_block[nodes] + i, : value.shape[1]] = value
         self.q0 = reference[self.dofs >= 0].tolist()  # provisional numbers run block by block
-
-    def block(self, node: int, name: str) -> int | None:
-        for b in range(self.node_first_block[node], self.node_first_block[node + 1]):
-            if self.block_name[b] == name:
-                return b
-        return None
 
     def new(self, values) -> np.ndarray:
         first = len(self.q0)
@@ -156,6 +142,10 @@ class _Builder:
         for b, A in zip(blocks, maps):
             self.set_block(b, g, A)
 
+    def fix(self, b: int, value: np.ndarray) -> None:
+        """Block b fixed at `value`: no coordinates, an offset."""
+        self.set_block(b, [], np.zeros((len(value), 0)), value)
+
     def numbered(self) -> tuple[np.ndarray, np.ndarray]:
         """The dofs table renumbered in the order of first use by mesh node, and the new q0."""
         used = self.dofs[self.dofs >= 0]  # blocks are in mesh-node order
@@ -167,22 +157,31 @@ class _Builder:
         return dofs, np.asarray(self.q0)[old]
 
 
-def _transformation(b: _Builder, mesh: Mesh, slopes: list[int], joint: int) -> list[SlopePair]:
-    """Method T: one joint slope, each member's a constant rotation of it."""
-    directions = [mesh.node_direction[b.block_node[s]] for s in slopes]
-    maps = [rotation(angle_between(directions[0], t)) for t in directions]
-    b.share(slopes, maps, directions[0])
+@dataclass(frozen=True)
+class _Orientations:
+    """The orientation blocks of the beam ends at a joint, with their node type and member frames."""
+
+    node_type: NodeType
+    blocks: list[int]
+    frames: list[np.ndarray]
+    label: str  # where, in the user's terms
+
+
+def _transformation(b: _Builder, ends: _Orientations) -> list:
+    """Method T: one joint orientation (the first member's), each member's a constant map of it."""
+    t, first = ends.node_type, ends.frames[0]
+    maps = [t.joint_map(first, frame) for frame in ends.frames]
+    b.share(ends.blocks, maps, t.orientation_reference(first))
     return []
 
 
-def _constraint(b: _Builder, mesh: Mesh, slopes: list[int], joint: int) -> list[SlopePair]:
-    """Method C: own slopes, the angle of each to the first fixed by a constraint."""
-    t0 = mesh.node_direction[b.block_node[slopes[0]]]
-    return [SlopePair(slopes[0], s, angle_between(t0, mesh.node_direction[b.block_node[s]]), joint) for s in slopes[1:]]
+def _constraint(b: _Builder, ends: _Orientations) -> list:
+    """Method C: own orientations, kept relative to the first member's by the node type's constraint kind."""
+    return ends.node_type.rigid_joint.joint_rows(ends.blocks, ends.frames, ends.label)
 
 
-def _hinge(b: _Builder, mesh: Mesh, slopes: list[int], joint: int) -> list[SlopePair]:
-    """A hinge: own slopes, nothing between them."""
+def _hinge(b: _Builder, ends: _Orientations) -> list:
+    """A hinge: own orientations, nothing between them."""
     return []
 
 
@@ -238,18 +237,31 @@ def _support_kinds(mesh: Mesh) -> dict[int, str]:
     return kinds
 
 
-def _clamp(b: _Builder, mesh: Mesh, slopes: list[int]) -> None:
-    """Keep the slopes in their directions: every set of slopes that shares coordinates gets one
-    coordinate s, each slope A t0 s."""
+def _clamp(b: _Builder, blocks: list[int]) -> None:
+    """Keep the orientations in their directions: every set of orientation blocks that shares
+    coordinates gets the node type's clamp of them (in the plane one coordinate s, each slope A t0 s)."""
     groups: dict[tuple, list[int]] = {}
-    for s in slopes:
+    for s in blocks:
         groups.setdefault(tuple(b.dofs[s]), []).append(s)
     for members in groups.values():
         d = b.dofs[members[0]].copy()  # (set_block below replaces the row it would view)
-        g0 = np.array([b.q0[i] for i in d[d >= 0]])  # the shared coordinates' reference value: a unit direction
-        s_new = b.new([1.0])
+        g0 = np.array([b.q0[i] for i in d[d >= 0]])  # the shared coordinates' reference value
+        clamp = b.node_type[b.block_node[members[0]]].clamp_map(g0)
+        lengths = b.new([1.0] * clamp.shape[1])
         for s in members:
-            b.set_block(s, s_new, (b.T[s][:, d >= 0] @ g0)[:, None])
+            b.set_block(s, lengths, b.T[s][:, d >= 0] @ clamp)
+
+
+def _orientations(b: _Builder, mesh: Mesh, nodes: list[int], where: str) -> _Orientations | None:
+    """The orientation blocks of the beam ends among these nodes (None if fewer than two)."""
+    with_orientation = [n for n in nodes if b.node_type[n].orientation is not None]
+    if len(with_orientation) < 2:
+        return None
+    types = {b.node_type[n] for n in with_orientation}
+    if len(types) > 1:
+        raise ModelError(f"{where}: members of different node types ({sorted(t.name for t in types)}) meet there")
+    frames = [mesh.member_frame[mesh.node_member[n]] for n in with_orientation]
+    return _Orientations(types.pop(), _orientation_blocks(b, with_orientation), frames, where)
 
 
 def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
@@ -258,43 +270,56 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
     supports = _support_kinds(mesh)
     b = _Builder(mesh)
     joints: list[JointInfo] = []
-    pairs: list[SlopePair] = []
+    rows: list = []
     point_nodes = [[e.node for e in ends] for ends in mesh.point_ends]
     at_points = {node for nodes in point_nodes for node in nodes}
     for p, nodes in enumerate(point_nodes):
-        positions = [b.block(n, POSITION) for n in nodes]
-        slopes = [s for s in (b.block(n, SLOPE) for n in nodes) if s is not None]
+        point = mesh.points[p]
+        positions = [int(b.node_first_block[n]) for n in nodes]
+        where = f"the joint at {tuple(float(x) for x in point)}"
+        ends = _orientations(b, mesh, nodes, where)
         if len(nodes) > 1:
-            b.share(positions, [np.eye(len(mesh.points[p]))] * len(nodes), mesh.points[p])
+            b.share(positions, [np.eye(len(point))] * len(nodes), point)
+        kind = supports.get(nodes[0])
         method = methods.get(p)
         if method is not None:
-            if len(slopes) > 1:
-                pairs += METHODS[method](b, mesh, slopes, len(joints))
-            joints.append(JointInfo(p, tuple(mesh.points[p]), method, mesh.point_ends[p]))
-        kind = supports.get(nodes[0])
+            if ends is not None:
+                joint_rows = METHODS[method](b, ends)
+                rows += joint_rows if kind != "clamped" else []  # a clamp holds every orientation there
+            joints.append(JointInfo(p, tuple(point), method, mesh.point_ends[p]))
         if kind is not None:
             for pos in positions:
-                b.set_block(pos, [], np.zeros((len(mesh.points[p]), 0)), mesh.points[p])
+                b.fix(pos, point)
             if kind == "clamped":
-                _clamp(b, mesh, slopes)
-                pairs = [c for c in pairs if c.block_j not in slopes]
+                _clamp(b, _orientation_blocks(b, nodes))
     for node, kind in supports.items():  # supports inside members
         if node not in at_points:
-            b.set_block(b.block(node, POSITION), [], np.zeros((len(mesh.node_xy[node]), 0)), mesh.node_xy[node])
-            if kind == "clamped" and b.block(node, SLOPE) is not None:
-                _clamp(b, mesh, [b.block(node, SLOPE)])
+            b.fix(int(b.node_first_block[node]), mesh.node_position[node])
+            if kind == "clamped":
+                _clamp(b, _orientation_blocks(b, [node]))
     dofs, q0 = b.numbered()
     return CoordinateMap(
         block_node=b.block_node,
-        block_name=b.block_name,
+        block_type=b.block_type,
+        node_type=b.node_type,
         node_first_block=b.node_first_block,
         dofs=dofs,
         T=b.T,
         offset=b.offset,
         q0=q0,
         joints=tuple(joints),
-        slope_pairs=tuple(pairs),
+        constraint_rows=tuple(rows),
     )
+
+
+def _orientation_blocks(b: _Builder, nodes: list[int]) -> list[int]:
+    """The orientation blocks of those of the nodes that have one."""
+    out = []
+    for n in nodes:
+        t = b.node_type[n]
+        if t.orientation is not None:
+            out.append(int(b.node_first_block[n]) + t.block_index(t.orientation))
+    return out
 
 
 def free_members(mesh: Mesh) -> list[list[str]]:
@@ -317,7 +342,7 @@ def free_members(mesh: Mesh) -> list[list[str]]:
         for node in mesh.find_nodes(support.point):
             member = int(mesh.node_member[node])
             held.setdefault(root(member), []).append(support)
-            if support.kind == "clamped" and structure.members[member].element_type.has_block(SLOPE):
+            if support.kind == "clamped" and structure.members[member].element_type.node_type.orientation is not None:
                 clamps.add(root(member))
     free = []
     for r in sorted({root(i) for i in range(len(parent))}):

@@ -14,6 +14,7 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
+from ancf import geometry
 from ancf.elements import ELEMENT_TYPES
 from ancf.elements.base import ElementType
 from ancf.errors import ModelError
@@ -61,8 +62,9 @@ class Mesh:
 
     structure: Structure
     tolerance: float  # distance below which two points are one
-    node_xy: np.ndarray  # (nodes, 2) undeformed positions
-    node_direction: np.ndarray  # (nodes, 2) unit direction of the node's member
+    node_position: np.ndarray  # (nodes, d) undeformed positions
+    node_direction: np.ndarray  # (nodes, d) unit direction of the node's member
+    member_frame: np.ndarray  # (members, d, d) each member's frame, its direction first (ancf.geometry.member_frame)
     node_member: np.ndarray  # (nodes,)
     element_member: np.ndarray  # (elements,)
     element_length: np.ndarray  # (elements,)
@@ -71,12 +73,16 @@ class Mesh:
     member_first_element: np.ndarray  # (members + 1,) element range of each member
     member_first_node: np.ndarray  # (members + 1,) node range of each member
     groups: tuple[ElementGroup, ...]
-    points: np.ndarray  # (points, 2) distinct member end points
+    points: np.ndarray  # (points, d) distinct member end points
     point_ends: tuple[tuple[MemberEnd, ...], ...]  # member ends at each point
 
     @property
+    def dimension(self) -> int:
+        return self.node_position.shape[1]
+
+    @property
     def n_nodes(self) -> int:
-        return self.node_xy.shape[0]
+        return self.node_position.shape[0]
 
     @property
     def n_elements(self) -> int:
@@ -88,11 +94,11 @@ class Mesh:
 
     @cached_property
     def _node_tree(self) -> cKDTree:
-        return cKDTree(self.node_xy)
+        return cKDTree(self.node_position)
 
     @cached_property
     def _box(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.node_xy.min(axis=0) - self.tolerance, self.node_xy.max(axis=0) + self.tolerance
+        return self.node_position.min(axis=0) - self.tolerance, self.node_position.max(axis=0) + self.tolerance
 
     def _near(self, xy: np.ndarray) -> bool:
         """Whether xy lies in the mesh's bounding box (the trees' distances overflow for points far off)."""
@@ -131,7 +137,7 @@ def _tolerance(structure: Structure) -> float:
     """Distance below which two member ends are one point: 1e-9 of the structure's extent, and at least
     a few units in the last place of its coordinates, so that a frame far from the origin (at survey
     coordinates, say) joins exactly as at the origin."""
-    ends = np.array([m.start + m.end for m in structure.members]).reshape(-1, 2)
+    ends = np.array([m.start + m.end for m in structure.members]).reshape(-1, structure.dimension)
     return max(1e-9 * np.ptp(ends, axis=0).max(), 16 * float(np.spacing(np.abs(ends).max())))
 
 
@@ -139,7 +145,7 @@ def _check_scales(structure: Structure) -> None:
     """Refuse members too short for the structure they are in, and coordinates too far from the
     origin for its elements: the equations are then lost in round-off."""
     members = structure.members
-    ends = np.array([m.start + m.end for m in members]).reshape(-1, 2)
+    ends = np.array([m.start + m.end for m in members]).reshape(-1, structure.dimension)
     far = float(np.abs(ends).max())
     shortest = min(members, key=lambda m: m.length / m.elements)
     if np.spacing(far) > ROUND_OFF_LIMIT * shortest.length / shortest.elements:
@@ -157,57 +163,26 @@ def _check_scales(structure: Structure) -> None:
             )
 
 
-def _member_pairs(start: np.ndarray, end: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
-    """The pairs of members (i < j) whose bounding boxes (grown by tol) overlap: a sweep along the
-    axis of the larger extent, so that a long row of members costs about linear time."""
-    lo, hi = np.minimum(start, end) - tol, np.maximum(start, end) + tol
-    axis = int(np.argmax(np.ptp(np.concatenate([lo, hi]), axis=0)))
-    order = np.argsort(lo[:, axis], kind="stable")
-    lo, hi = lo[order], hi[order]
-    last = np.searchsorted(lo[:, axis], hi[:, axis], side="right")  # members k < last[i] start before i ends
-    counts = np.maximum(last - np.arange(len(order)) - 1, 0)
-    i = np.repeat(np.arange(len(order)), counts)
-    j = i + 1 + np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-    other = 1 - axis
-    touch = (lo[j, other] <= hi[i, other]) & (lo[i, other] <= hi[j, other])
-    a, b = order[i[touch]], order[j[touch]]
-    return np.minimum(a, b), np.maximum(a, b)
-
-
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
 def _check_overlaps(structure: Structure, tol: float) -> None:
     """Refuse identical and overlapping collinear members; warn of members that cross or touch away
     from their ends, where nothing joins them (a crossing may be intended: a bridge over a member)."""
     members = structure.members
     start = np.array([m.start for m in members], dtype=float)
     end = np.array([m.end for m in members], dtype=float)
-    i, j = _member_pairs(start, end, tol)
+    i, j = geometry.segment_pairs(start, end, tol)
     a0, b0, da, db = start[i], start[j], end[i] - start[i], end[j] - start[j]
     la, lb = np.linalg.norm(da, axis=1), np.linalg.norm(db, axis=1)
-    ua = da / la[:, None]
-    offsets = np.abs([_cross(ua, b0 - a0), _cross(ua, b0 + db - a0)]).max(axis=0)
-    along = np.sort([np.einsum("ij,ij->i", ua, b0 - a0), np.einsum("ij,ij->i", ua, b0 + db - a0)], axis=0)
-    overlap = np.minimum(la, along[1]) - np.maximum(0.0, along[0])
-    for k in np.flatnonzero((offsets <= tol) & (overlap > tol)):
+    collinear, overlap = geometry.collinear_overlaps(a0, da, b0, db, tol)
+    for k in np.flatnonzero(collinear & (overlap > tol)):
         first, second = members[i[k]], members[j[k]]
         same = abs(overlap[k] - la[k]) <= tol and abs(la[k] - lb[k]) <= tol
         what = "are the same member twice" if same else f"overlap along {overlap[k]:.3g} m"
         raise ModelError(f"members {first.name!r} and {second.name!r} {what}: each stretch of a frame is one member")
-    denominator = _cross(da, db)
-    crossing = np.abs(denominator) > tol * (la + lb)  # not parallel
-    with np.errstate(divide="ignore", invalid="ignore"):
-        s, t = _cross(b0 - a0, db) / denominator, _cross(b0 - a0, da) / denominator
-    inside_a = (s >= -tol / la) & (s <= 1 + tol / la)
-    inside_b = (t >= -tol / lb) & (t <= 1 + tol / lb)
-    at_end_a = (np.abs(s) <= tol / la) | (np.abs(1 - s) <= tol / la)
-    at_end_b = (np.abs(t) <= tol / lb) | (np.abs(1 - t) <= tol / lb)
-    for k in np.flatnonzero(crossing & inside_a & inside_b & ~(at_end_a & at_end_b)):
-        x, y = a0[k] + s[k] * da[k]
+    meet, where = geometry.crossings(a0, da, b0, db, tol)
+    for k in np.flatnonzero(meet):
+        point = ", ".join(f"{x:.6g}" for x in where[k])
         warnings.warn(
-            f"members {members[i[k]].name!r} and {members[j[k]].name!r} cross at ({x:.6g}, {y:.6g}), "
+            f"members {members[i[k]].name!r} and {members[j[k]].name!r} cross at ({point}), "
             "where they are not joined (a joint needs both to end there)",
             GeometryWarning,
             stacklevel=4,
@@ -249,8 +224,8 @@ def build_mesh(structure: Structure) -> Mesh:
 
     node_member = np.repeat(np.arange(len(members)), nodes)
     fraction = (np.arange(first_node[-1]) - first_node[node_member]) / (nodes - 1)[node_member]
-    node_xy = start[node_member] + fraction[:, None] * (end - start)[node_member]
-    node_xy[first_node[1:] - 1] = end  # member ends exactly where the user put them
+    node_position = start[node_member] + fraction[:, None] * (end - start)[node_member]
+    node_position[first_node[1:] - 1] = end  # member ends exactly where the user put them
     element_member = np.repeat(np.arange(len(members)), elements)
     element_length = (lengths / elements)[element_member]
     local = np.arange(first_el[-1]) - first_el[element_member]
@@ -277,13 +252,14 @@ def build_mesh(structure: Structure) -> Mesh:
         ends[label[i]].append(
             MemberEnd(mi, at_start, int(node), int(element), 0 if at_start else nodes_per_element - 1)
         )
-    points = np.zeros((len(ends), 2))
+    points = np.zeros((len(ends), structure.dimension))
     points[label] = end_xy
     return Mesh(
         structure=structure,
         tolerance=tol,
-        node_xy=node_xy,
+        node_position=node_position,
         node_direction=direction[node_member],
+        member_frame=np.array([geometry.member_frame(t) for t in direction]),
         node_member=node_member,
         element_member=element_member,
         element_length=element_length,

@@ -5,13 +5,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ancf.elements import ELEMENT_TYPES
+from ancf.elements import MEMBER_KINDS, element_type
 from ancf.errors import ModelError
 from ancf.time_functions import TimeFunction, finite_number
 
 JOINT_METHODS = ("transformation", "constraint", "hinge")
 SUPPORT_KINDS = ("pinned", "clamped")
-MEMBER_KINDS = tuple(ELEMENT_TYPES)
 
 
 def _positive(value, what: str) -> float:
@@ -24,14 +23,18 @@ def _positive(value, what: str) -> float:
     return value
 
 
-def _vector(value, what: str) -> tuple[float, float]:
+def _vector(value, what: str, dimension: int = 2) -> tuple[float, ...]:
+    """value as a tuple of `dimension` finite numbers, or a ModelError naming `what`."""
+    shape = "a pair of numbers (x, y)" if dimension == 2 else "three numbers (x, y, z)"
     try:
-        x, y = (float(v) for v in value)
+        numbers = tuple(float(v) for v in value)
     except (TypeError, ValueError):
-        raise ModelError(f"{what} must be a pair of numbers (x, y), got {value!r}") from None
-    if not (math.isfinite(x) and math.isfinite(y)):
+        raise ModelError(f"{what} must be {shape}, got {value!r}") from None
+    if len(numbers) != dimension:
+        raise ModelError(f"{what} must be {shape} (the structure has dimension {dimension}), got {value!r}")
+    if not all(math.isfinite(v) for v in numbers):
         raise ModelError(f"{what} must be finite, got {value!r}")
-    return (x, y)
+    return numbers
 
 
 def _amplitude(amplitude, where: str) -> TimeFunction | None:
@@ -59,35 +62,85 @@ def check_name(name: str) -> str:
 
 @dataclass(frozen=True)
 class Material:
-    """Linear elastic material: Young's modulus E [Pa] and density [kg/m^3]."""
+    """Linear elastic material: Young's modulus E [Pa], density [kg/m^3] and Poisson's ratio (for
+    the shear modulus G = E / (2 (1 + poisson)) of members in space)."""
 
     E: float
     density: float
+    poisson: float = 0.3
 
     def __post_init__(self):
         object.__setattr__(self, "E", _positive(self.E, "Young's modulus E"))
         object.__setattr__(self, "density", _positive(self.density, "density"))
+        poisson = finite_number(self.poisson, "Poisson's ratio")
+        if not -1.0 < poisson < 0.5:
+            raise ModelError(f"Poisson's ratio must lie in (-1, 0.5), got {poisson!r}")
+        object.__setattr__(self, "poisson", poisson)
+
+    @property
+    def G(self) -> float:
+        """The shear modulus [Pa]."""
+        return self.E / (2.0 * (1.0 + self.poisson))
 
 
 @dataclass(frozen=True)
 class Section:
-    """Cross-section: area A [m^2] and second moment of area I [m^4] (0: none given, enough for bars)."""
+    """Cross-section [SI units] with its axes y (along its `height`; in the plane the member's left
+    normal) and z (along its `width`; out of the plane).
+
+    A: area; I: second moment about z, for bending in the member's plane (the planar I, and the one
+    bending stiffness of a cable); I_y: about y (0: none given); J: torsion constant (0: none given);
+    shear_y, shear_z: shear correction factors (shear areas shear_y A, shear_z A).
+    """
 
     A: float
     I: float = 0.0  # noqa: E741 - the standard symbol
+    I_y: float = 0.0
+    J: float = 0.0
+    shear_y: float = 5.0 / 6.0
+    shear_z: float = 5.0 / 6.0
 
     def __post_init__(self):
         object.__setattr__(self, "A", _positive(self.A, "section area A"))
-        if self.I != 0.0:
-            object.__setattr__(self, "I", _positive(self.I, "section inertia I"))
+        for name, what in (("I", "section inertia I"), ("I_y", "section inertia I_y"), ("J", "torsion constant J")):
+            if getattr(self, name) != 0.0:
+                object.__setattr__(self, name, _positive(getattr(self, name), what))
+        for name in ("shear_y", "shear_z"):
+            object.__setattr__(self, name, _positive(getattr(self, name), f"shear factor {name}"))
+
+    @property
+    def I_polar(self) -> float:
+        """I + I_y, the polar moment about the centroid (the rotary inertia of torsion per density)."""
+        return self.I + self.I_y
 
     @classmethod
     def rectangle(cls, width: float, height: float) -> "Section":
-        """Rectangular section b x H: A = bH, I = bH^3/12."""
+        """Rectangular section b x H (width along z, height along y): A = bH, I = bH^3/12, I_y = Hb^3/12,
+        J from St. Venant's series (rectangle_torsion), shear factors 5/6."""
         b = _positive(width, "section width")
         h = _positive(height, "section height")
         A = _positive(b * h, "section area A = width x height")  # 0 or inf where the product under- or overflows
-        return cls(A, _positive(b * h * h * h / 12.0, "section inertia I = width x height^3 / 12"))
+        I = _positive(b * h * h * h / 12.0, "section inertia I = width x height^3 / 12")  # noqa: E741
+        I_y = _positive(h * b * b * b / 12.0, "section inertia I_y = height x width^3 / 12")
+        return cls(A, I, I_y, _positive(rectangle_torsion(b, h), "torsion constant J of the rectangle"))
+
+    @classmethod
+    def circle(cls, diameter: float) -> "Section":
+        """Solid circular section: A = pi d^2 / 4, I = I_y = pi d^4 / 64, J = pi d^4 / 32, shear factors 0.9."""
+        d = _positive(diameter, "section diameter")
+        A = _positive(math.pi * d * d / 4.0, "section area A = pi d^2 / 4")
+        I = _positive(math.pi * d**4 / 64.0, "section inertia I = pi d^4 / 64")  # noqa: E741
+        return cls(A, I, I, 2.0 * I, 0.9, 0.9)
+
+
+def rectangle_torsion(width: float, height: float, terms: int = 50) -> float:
+    """St. Venant's torsion constant of a solid rectangle: J = beta a b^3 with a >= b its sides and
+    beta = (1 - 192 b / (pi^5 a) sum_(n odd) tanh(n pi a / (2 b)) / n^5) / 3 (Timoshenko & Goodier,
+    Theory of Elasticity, 3rd ed., 1970, section 109); the series' terms fall like 1/n^5."""
+    a, b = max(width, height), min(width, height)
+    n = np.arange(1, 2 * terms, 2, dtype=float)
+    series = float(np.sum(np.tanh(n * math.pi * a / (2.0 * b)) / n**5))
+    return (1.0 - 192.0 * b / (math.pi**5 * a) * series) * a * b**3 / 3.0
 
 
 @dataclass(frozen=True)
@@ -97,8 +150,8 @@ class Member:
     mass unless lumped_mass)."""
 
     name: str
-    start: tuple[float, float]
-    end: tuple[float, float]
+    start: tuple[float, ...]
+    end: tuple[float, ...]
     section: Section
     material: Material
     elements: int
@@ -115,27 +168,64 @@ class Member:
         return (np.array(self.end) - np.array(self.start)) / self.length
 
     @property
+    def dimension(self) -> int:
+        return len(self.start)
+
+    @property
     def EA(self) -> float:
         return self.material.E * self.section.A
 
     @property
     def EI(self) -> float:
+        """E I: bending in the member's plane (about the section's z axis)."""
         return self.material.E * self.section.I
+
+    @property
+    def EI_y(self) -> float:
+        """E I_y: bending about the section's y axis."""
+        return self.material.E * self.section.I_y
+
+    @property
+    def GJ(self) -> float:
+        return self.material.G * self.section.J
+
+    @property
+    def GA_y(self) -> float:
+        return self.material.G * self.section.shear_y * self.section.A
+
+    @property
+    def GA_z(self) -> float:
+        return self.material.G * self.section.shear_z * self.section.A
 
     @property
     def rho_A(self) -> float:
         return self.material.density * self.section.A
 
     @property
+    def rho_I(self) -> float:
+        """density I: the rotary inertia per length of the section turning about its z axis."""
+        return self.material.density * self.section.I
+
+    @property
+    def rho_I_y(self) -> float:
+        return self.material.density * self.section.I_y
+
+    @property
     def element_type(self):
-        return ELEMENT_TYPES[self.kind]
+        return element_type(self.kind, self.dimension)
+
+
+# the section value each member property needs, where a section may leave it out (0: none given)
+SECTION_NEEDS = {"EI": ("I", "second moment of area I"), "EI_y": ("I_y", "second moment of area I_y")}
+SECTION_NEEDS |= {"GJ": ("J", "torsion constant J"), "rho_I": ("I", "second moment of area I")}
+SECTION_NEEDS |= {"rho_I_y": ("I_y", "second moment of area I_y")}
 
 
 @dataclass(frozen=True)
 class Support:
     """`pinned`: position fixed; `clamped`: position and slope direction fixed."""
 
-    point: tuple[float, float]
+    point: tuple[float, ...]
     kind: str
 
 
@@ -144,7 +234,7 @@ class Joint:
     """The joint at `point`: rigid by `method` "transformation" or "constraint", or a "hinge"
     (positions shared, slopes free); `members` optionally names the members it joins."""
 
-    point: tuple[float, float]
+    point: tuple[float, ...]
     method: str
     members: tuple[str, ...] | None = None
 
@@ -153,8 +243,8 @@ class Joint:
 class PointLoad:
     """Force (fx, fy) [N] at a node of the mesh, times its amplitude (None: constant)."""
 
-    point: tuple[float, float]
-    force: tuple[float, float]
+    point: tuple[float, ...]
+    force: tuple[float, ...]
     amplitude: TimeFunction | None = None
 
 
@@ -163,7 +253,7 @@ class DistributedLoad:
     """Force per undeformed length (fx, fy) [N/m] along a whole member, fixed in direction, times its amplitude."""
 
     member: str
-    force_per_length: tuple[float, float]
+    force_per_length: tuple[float, ...]
     amplitude: TimeFunction | None = None
 
 
@@ -172,7 +262,7 @@ class MomentLoad:
     """A concentrated moment [N m] (counterclockwise positive) at a node of a beam, times its
     amplitude; `member` names the beam it acts on where members meet in a hinge."""
 
-    point: tuple[float, float]
+    point: tuple[float, ...]
     moment: float
     amplitude: TimeFunction | None = None
     member: str | None = None
@@ -184,7 +274,7 @@ class Drive:
     if `kind` is "clamped", whose slope's angle is theta0 + angle(t) (theta0, x0, y0: the reference;
     a function None holds its value)."""
 
-    point: tuple[float, float]
+    point: tuple[float, ...]
     kind: str = "clamped"
     x: TimeFunction | None = None
     y: TimeFunction | None = None
@@ -193,13 +283,15 @@ class Drive:
 
 @dataclass
 class Structure:
-    """A planar frame of straight members joined rigidly where their ends meet.
+    """A frame of straight members joined rigidly where their ends meet, in the plane (dimension 2,
+    points (x, y)) or in space (dimension 3, points (x, y, z)).
 
     Every point where two or more member ends meet is a joint; its method is `joint_method`
     unless an `add_joint()` call sets it for that point. Bars join by their position only.
     """
 
     joint_method: str = "transformation"
+    dimension: int = 2
     members: list[Member] = field(default_factory=list)
     supports: list[Support] = field(default_factory=list)
     joints: list[Joint] = field(default_factory=list)
@@ -207,12 +299,16 @@ class Structure:
     distributed_loads: list[DistributedLoad] = field(default_factory=list)
     moments: list[MomentLoad] = field(default_factory=list)
     drives: list[Drive] = field(default_factory=list)
-    gravity: tuple[float, float] = (0.0, 0.0)
+    gravity: tuple[float, ...] | None = None  # None: no gravity
     gravity_amplitude: TimeFunction | None = None
 
     def __post_init__(self):
         if self.joint_method not in JOINT_METHODS:
             raise ModelError(f"joint method must be one of {JOINT_METHODS}, got {self.joint_method!r}")
+        if self.dimension not in (2, 3) or isinstance(self.dimension, bool):
+            raise ModelError(f"a structure's dimension is 2 (planar) or 3 (in space), got {self.dimension!r}")
+        if self.gravity is None:
+            self.gravity = (0.0,) * self.dimension
 
     def add_member(
         self,
@@ -249,8 +345,8 @@ class Structure:
                 if E is None or density is None:
                     raise ModelError("give a material, or E and density")
                 material = Material(E, density)
-            start = _vector(start, "start point")
-            end = _vector(end, "end point")
+            start = _vector(start, "start point", self.dimension)
+            end = _vector(end, "end point", self.dimension)
         except ModelError as err:
             raise ModelError(f"{where}: {err}") from None
         if not isinstance(section, Section) or not isinstance(material, Material):
@@ -259,8 +355,13 @@ class Structure:
             raise ModelError(f"{where}: number of elements must be a positive integer, got {elements!r}")
         if kind not in MEMBER_KINDS:
             raise ModelError(f"{where}: kind must be one of {MEMBER_KINDS}, got {kind!r}")
-        if "EI" in ELEMENT_TYPES[kind].properties and section.I == 0.0:
-            raise ModelError(f"{where}: a {kind} needs the section's second moment of area I")
+        try:
+            properties = element_type(kind, self.dimension).properties
+        except ModelError as err:
+            raise ModelError(f"{where}: {err}") from None
+        for value, what in (SECTION_NEEDS[p] for p in properties if p in SECTION_NEEDS):
+            if getattr(section, value) == 0.0:
+                raise ModelError(f"{where}: a {kind} needs the section's {what}")
         if lumped_mass and kind != "bar":
             raise ModelError(f"{where}: lumped mass is offered for bars only")
         member = Member(name, start, end, section, material, int(elements), kind, bool(lumped_mass))
@@ -269,6 +370,7 @@ class Structure:
         if not math.isfinite(member.length):
             raise ModelError(f"{where}: its length from {start} to {end} overflows")
         products = {"E A": member.EA, "density A": member.rho_A} | ({"E I": member.EI} if section.I else {})
+        products |= ({"E I_y": member.EI_y} if section.I_y else {}) | ({"G J": member.GJ} if section.J else {})
         for what, value in products.items():
             if not 0.0 < value < math.inf:
                 raise ModelError(f"{where}: {what} = {value!r} is beyond floating point (0 or overflowing)")
@@ -280,7 +382,7 @@ class Structure:
 
     def add_support(self, point, kind: str) -> Support:
         """Support the structure at a member end: 'pinned' or 'clamped'."""
-        point = _vector(point, "support point")
+        point = _vector(point, "support point", self.dimension)
         if kind not in SUPPORT_KINDS:
             raise ModelError(f"support at {point}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
         support = Support(point, kind)
@@ -289,7 +391,7 @@ class Structure:
 
     def add_joint(self, point, method: str, members=None) -> Joint:
         """Set the slope-discontinuity method of the joint at `point` (optionally naming its members)."""
-        point = _vector(point, "joint point")
+        point = _vector(point, "joint point", self.dimension)
         if method not in JOINT_METHODS:
             raise ModelError(f"joint at {point}: method must be one of {JOINT_METHODS}, got {method!r}")
         joint = Joint(point, method, None if members is None else tuple(str(m) for m in members))
@@ -300,7 +402,9 @@ class Structure:
         """A force (fx, fy) at a mesh node, times amplitude(t) (None: constant)."""
         where = "point load"
         load = PointLoad(
-            _vector(point, f"{where} position"), _vector(force, f"{where} force"), _amplitude(amplitude, where)
+            _vector(point, f"{where} position", self.dimension),
+            _vector(force, f"{where} force", self.dimension),
+            _amplitude(amplitude, where),
         )
         self.point_loads.append(load)
         return load
@@ -308,13 +412,15 @@ class Structure:
     def add_distributed_load(self, member: str, force_per_length, amplitude: TimeFunction | None = None):
         """A force per length (fx, fy) along a whole member, times amplitude(t) (None: constant)."""
         where = f"distributed load on {member!r}"
-        load = DistributedLoad(str(member), _vector(force_per_length, where), _amplitude(amplitude, where))
+        load = DistributedLoad(
+            str(member), _vector(force_per_length, where, self.dimension), _amplitude(amplitude, where)
+        )
         self.distributed_loads.append(load)
         return load
 
     def add_moment(self, point, moment: float, amplitude: TimeFunction | None = None, member=None) -> MomentLoad:
         """A concentrated moment [N m] (counterclockwise positive) at a beam node, times amplitude(t)."""
-        point = _vector(point, "moment position")
+        point = _vector(point, "moment position", self.dimension)
         where = f"moment at {point}"
         value = finite_number(moment, f"{where}: the moment")
         load = MomentLoad(point, value, _amplitude(amplitude, where), None if member is None else str(member))
@@ -324,7 +430,7 @@ class Structure:
     def add_drive(self, point, kind: str = "clamped", *, x=None, y=None, angle=None) -> Drive:
         """A driven support at a member end: position x0 + x(t), y0 + y(t) [m] and, clamped, slope
         angle theta0 + angle(t) [rad] (TimeFunctions; None holds the value)."""
-        point = _vector(point, "drive position")
+        point = _vector(point, "drive position", self.dimension)
         where = f"drive at {point}"
         if kind not in SUPPORT_KINDS:
             raise ModelError(f"{where}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
@@ -340,7 +446,7 @@ class Structure:
 
     def set_gravity(self, acceleration, amplitude: TimeFunction | None = None) -> None:
         """Gravitational acceleration vector (gx, gy) [m/s^2], e.g. (0, -9.81), times amplitude(t)."""
-        self.gravity = _vector(acceleration, "gravity")
+        self.gravity = _vector(acceleration, "gravity", self.dimension)
         self.gravity_amplitude = _amplitude(amplitude, "gravity")
 
     def _names(self) -> dict[str, int]:

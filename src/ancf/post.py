@@ -16,14 +16,13 @@ import numpy as np
 
 from ancf.assembly import element_forces
 from ancf.elements.base import CHUNK
-from ancf.joints import POSITION
 from ancf.system import System
 
 
 @dataclass(frozen=True)
 class SectionValues:
     """Values at points s of a member (arrays (p,), or (k, p) for k states): Green-Lagrange strain,
-    curvature, axial force EA eps, moment EI kappa, position (..., p, 2)."""
+    curvature, axial force EA eps, moment EI kappa, position (..., p, d)."""
 
     s: np.ndarray
     strain: np.ndarray
@@ -38,7 +37,7 @@ class JointSide:
     """One member's end at a joint: kinematic and force-balance values."""
 
     joint: int
-    xy: tuple[float, float]
+    xy: tuple[float, ...]  # the joint's point
     method: str
     member: str
     end: str  # "start" or "end" of the member
@@ -47,7 +46,7 @@ class JointSide:
     moment: float
     force_axial: float  # N from the joint's force balance, tension positive
     force_strain: float  # N / EA: the joint strain to use
-    force: tuple[float, float]  # f_j = Q_int + M a - Q_ext of the end element, position rows at the joint
+    force: tuple[float, ...]  # f_j = Q_int + M a - Q_ext of the end element, position rows at the joint
 
 
 @dataclass(frozen=True)
@@ -55,7 +54,7 @@ class JointSideTable:
     """Every side of every joint (j sides) over k states: labels (j,) and values (k, j)."""
 
     joint: np.ndarray
-    xy: np.ndarray  # (j, 2)
+    xy: np.ndarray  # (j, d)
     method: list[str]
     member: list[str]
     end: list[str]
@@ -64,7 +63,7 @@ class JointSideTable:
     moment: np.ndarray
     force_axial: np.ndarray
     force_strain: np.ndarray
-    force: np.ndarray  # (k, j, 2)
+    force: np.ndarray  # (k, j, d)
 
     def __getitem__(self, i: int) -> list[JointSide]:
         return self.at(i)
@@ -74,7 +73,7 @@ class JointSideTable:
         return [
             JointSide(
                 int(self.joint[j]),
-                (float(self.xy[j, 0]), float(self.xy[j, 1])),
+                tuple(float(x) for x in self.xy[j]),
                 self.method[j],
                 self.member[j],
                 self.end[j],
@@ -83,7 +82,7 @@ class JointSideTable:
                 float(self.moment[i, j]),
                 float(self.force_axial[i, j]),
                 float(self.force_strain[i, j]),
-                (float(self.force[i, j, 0]), float(self.force[i, j, 1])),
+                tuple(float(f) for f in self.force[i, j]),
             )  # fmt: skip
             for j in range(len(self.member))
         ]
@@ -132,12 +131,8 @@ def member_nodes(system: System, x: np.ndarray, member: str, rates: bool = False
     mesh, cmap = system.mesh, system.cmap
     mi = _member_index(system, member)
     first, last = mesh.member_first_node[mi], mesh.member_first_node[mi + 1]
-    blocks = np.arange(cmap.node_first_block[first], cmap.node_first_block[last])
-    dofs = cmap.dofs[blocks]
-    values = np.einsum("bij,...bj->...bi", cmap.T[blocks], np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0))
-    if not rates:
-        values = values + cmap.offset[blocks]
-    sizes = [size for _, size in system.structure.members[mi].element_type.blocks]
+    values = cmap.values(x, np.arange(cmap.node_first_block[first], cmap.node_first_block[last]), rates)
+    sizes = [b.size for b in system.structure.members[mi].element_type.blocks]
     per_node = values.reshape(values.shape[:-2] + (last - first, len(sizes), values.shape[-1]))
     return np.concatenate([per_node[..., b, :size] for b, size in enumerate(sizes)], axis=-1)
 
@@ -147,7 +142,8 @@ def point_position(system: System, q: np.ndarray, xy) -> np.ndarray:
     nodes = system.mesh.find_nodes(xy)
     if not nodes:
         raise ValueError(f"no mesh node at {tuple(xy)}")
-    return system.cmap.block_values(q, system.cmap.block_of(nodes[0], POSITION))
+    cmap = system.cmap
+    return cmap.values(q, [cmap.position_block(nodes[0])])[..., 0, : system.structure.dimension]
 
 
 def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None, times=0.0) -> JointSideTable:
@@ -159,7 +155,7 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
     ends = [(j, end) for j, joint in enumerate(system.cmap.joints) for end in joint.ends]
     count = len(ends)
     values = {name: np.zeros((k, count)) for name in ("strain", "curvature", "moment", "force_axial", "force_strain")}
-    force = np.zeros((k, count, 2))
+    force = np.zeros((k, count, mesh.dimension))
     for g, group in enumerate(mesh.groups):
         mine = [i for i, (_, end) in enumerate(ends) if mesh.element_group[end.element] == g]
         if not mine:
@@ -183,7 +179,7 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
         tangent = v.tangent
         sign = np.array([ends[i][1].outward_sign for i in mine])
         for c, i in enumerate(mine):
-            rows = t.block_slice(int(local_node[c]), POSITION)
+            rows = t.block_slice(int(local_node[c]), t.node_type.position)
             f = F[:, c, rows]
             force[:, i] = f
             N = np.einsum("kd,kd->k", f, sign[c] * tangent[:, c])
@@ -198,7 +194,7 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
     joints = system.cmap.joints
     return JointSideTable(
         joint=np.array([j for j, _ in ends], dtype=np.int64),
-        xy=np.array([joints[j].xy for j, _ in ends], dtype=float).reshape(-1, 2),
+        xy=np.array([joints[j].xy for j, _ in ends], dtype=float).reshape(-1, mesh.dimension),
         method=[joints[j].method for j, _ in ends],
         member=[structure.members[end.member].name for _, end in ends],
         end=["start" if end.at_start else "end" for _, end in ends],

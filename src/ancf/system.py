@@ -24,13 +24,16 @@ from ancf.assembly import (
     with_positions,
 )
 from ancf.constraints import constraint_terms, constraint_work
+from ancf.constraints.drive import Drive
+from ancf.constraints.slope_angle import SlopeAngle
+from ancf.drives import drive_rows
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
-from ancf.joints import POSITION, SLOPE, CoordinateMap, build_coordinate_map, free_members
+from ancf.joints import CoordinateMap, build_coordinate_map, free_members
 from ancf.linalg import LinearSolver, choose_solver
+from ancf.loads.build import build_loads
 from ancf.mesh import Mesh, build_mesh
 from ancf.model import Structure
-from ancf.time_functions import time_functions
 
 
 class MassCSR(NamedTuple):
@@ -114,9 +117,9 @@ class System:
 
     def __init__(self, structure: Structure, integration: str = "lobatto"):
         self.structure = structure
-        beam = ELEMENT_TYPES["beam"]
-        if integration not in beam.integrations:
-            raise ValueError(f"unknown integration {integration!r}; choose one of {beam.integrations}")
+        offered = {i for (_, d), t in ELEMENT_TYPES.items() if d == structure.dimension for i in t.integrations}
+        if integration not in offered:
+            raise ValueError(f"unknown integration {integration!r}; choose one of {sorted(offered)}")
         self.integration = integration
         self.mesh: Mesh = build_mesh(structure)
         self.cmap: CoordinateMap = build_coordinate_map(self.mesh)
@@ -124,15 +127,15 @@ class System:
         self.groups: tuple[ElementArrays, ...] = tuple(
             element_arrays(g.element_type, g, self.mesh, self.cmap, integration) for g in self.mesh.groups
         )
-        self.constraints = self._slope_constraints()
-        self.drives, self.drive_rows = self._drives(len(self.constraints.index))
-        self.m = len(self.constraints.index) + len(self.drives.index)
+        rows, self._drive_rows = drive_rows(self)
+        self.constraints, self.constraint_labels = self._constraint_kinds([*self.cmap.constraint_rows, *rows])
+        self.m = len(self.constraint_labels)
         self.N = self.n + self.m
-        self.loads, per_length = applied.build_loads(self)
+        self.loads, per_length = build_loads(self)
         # element vectors of gravity and the distributed loads, by amplitude (the joints' force balance)
         self._element_load_patterns = {f: self.element_vectors(values) for f, values in per_length.items()}
-        cliques = [g.dofs for g in self.groups] + [cons.clique(self.constraints, self.n)]
-        self.pattern = Pattern(self.N, cliques + [cons.drive_clique(self.drives, self.n), self.loads.moment_dofs])
+        cliques = [g.dofs for g in self.groups] + [cons.clique(kind, self.n) for kind in self.constraints]
+        self.pattern = Pattern(self.N, cliques + [kind.clique() for kind in self.loads.moments])
         self.mass_data = self._mass_data()
         self._solvers: dict[str, LinearSolver] = {}
         self._equations: dict[int, Equations] = {}
@@ -143,73 +146,48 @@ class System:
         counts = np.bincount(rows[keep], minlength=self.n)
         self.mass = MassCSR(np.concatenate([[0], np.cumsum(counts)]), self.pattern.indices[keep], self.mass_data[keep])
 
-    def _slope_constraints(self) -> cons.SlopeAngle:
-        """The slope-angle constraints of the method-C joints, in reduced coordinates."""
-        pairs, c = self.cmap.slope_pairs, self.cmap
-        dofs = [np.concatenate([c.dofs[p.block_j], c.dofs[p.block_k]]) for p in pairs]
-        T = [np.stack([c.T[p.block_j], c.T[p.block_k]]) for p in pairs]
-        return cons.slope_angle(np.arange(len(pairs)), dofs, T, [p.theta for p in pairs])
+    def _constraint_kinds(self, rows: list) -> tuple[tuple, list[str]]:
+        """The constraint kinds of these rows (each row's class names its kind), multipliers numbered
+        kind by kind in the order the kinds first appear, and every multiplier's label."""
+        by_kind: dict[type, list] = {}
+        for row in rows:
+            by_kind.setdefault(row.kind, []).append(row)
+        kinds, labels = [], []
+        for kind, kind_rows in by_kind.items():
+            kinds.append(kind.from_rows(kind_rows, self.cmap, len(labels)))
+            labels += [row.label for row in kind_rows]
+        return tuple(kinds), labels
 
-    def _drives(self, first: int) -> tuple[cons.Drive, list[np.ndarray]]:
-        """The drives' rows (multipliers from `first` on): x and y of the node's position and, clamped,
-        the angle of its slope (one slope where members meet rigidly, each member's at a hinge); and
-        each drive's rows, in the order of the structure's drives."""
-        mesh, cmap = self.mesh, self.cmap
-        rows, functions, per_drive = [], [], []
+    def constraint_kind(self, kind: type):
+        """The system's constraints of a kind (a kind without rows if it has none)."""
+        found = [k for k in self.constraints if isinstance(k, kind)]
+        return found[0] if found else kind.from_rows([], self.cmap, self.m)
 
-        def function_of(f) -> int:
-            if f is None:
-                return -1
-            functions.append(f)
-            return len(functions) - 1
+    @property
+    def drives(self) -> Drive:
+        """The drives' rows."""
+        return self.constraint_kind(Drive)
 
-        supported = {tuple(s.point) for s in self.structure.supports}
-        driven: set[int] = set()
-        for drive in self.structure.drives:
-            where = f"drive at {drive.point}"
-            nodes = mesh.find_nodes(drive.point)
-            if not nodes:
-                raise ModelError(f"{where}: no mesh node there (a drive acts at a member end or an element boundary)")
-            if any(set(nodes) == set(mesh.find_nodes(p)) for p in supported):
-                raise ModelError(f"{where}: the point is also a support; a drive is a moving support, give one of them")
-            if driven & set(nodes):
-                raise ModelError(f"{where}: the point is driven twice")
-            driven |= set(nodes)
-            start = len(rows)
-            b = cmap.block_of(nodes[0], POSITION)
-            for kind, f, ref in (
-                (cons.X, drive.x, mesh.node_xy[nodes[0], 0]),
-                (cons.Y, drive.y, mesh.node_xy[nodes[0], 1]),
-            ):
-                rows.append((kind, cmap.dofs[b][:2], cmap.T[b][:2, :2], cmap.offset[b][:2], ref, function_of(f)))
-            if drive.kind == "clamped":
-                slopes = self._driven_slopes(nodes, where, self.is_hinge(drive.point))
-                f = function_of(drive.angle)
-                for s in slopes:
-                    r = cmap.block_values(cmap.q0, s)[:2]
-                    theta = np.arctan2(r[1], r[0])
-                    rows.append((cons.ANGLE, cmap.dofs[s][:2], cmap.T[s][:2, :2], cmap.offset[s][:2], theta, f))
-            per_drive.append(first + np.arange(start, len(rows)))
-        columns = list(zip(*rows)) if rows else [[]] * 6
-        return cons.drive(first + np.arange(len(rows)), *columns, time_functions(functions)), per_drive
+    @property
+    def drive_rows(self) -> list[np.ndarray]:
+        """For each drive of the structure, the places of its rows among the multipliers."""
+        first = self.drives.index[0] if len(self.drives.index) else 0
+        return [first + rows for rows in self._drive_rows]
+
+    @property
+    def driven(self) -> bool:
+        """Whether constraints move in time (drives)."""
+        return bool(self.drives.index.size)
+
+    @property
+    def loads_vary(self) -> bool:
+        """Whether loads do work beyond the potential of the constant forces (amplitudes, moments)."""
+        return self.loads.forces.forces.shape[0] > 1 or any(m.value.size for m in self.loads.moments)
 
     def is_hinge(self, xy) -> bool:
         """Whether members meet in a hinge at the point xy."""
         point = self.mesh.find_point(xy)
         return point is not None and any(j.point == point and j.method == "hinge" for j in self.cmap.joints)
-
-    def _driven_slopes(self, nodes: list[int], where: str, at_hinge: bool) -> list[int]:
-        """The slope blocks a clamped drive turns: the one the members share at a rigid joint, each
-        beam's at a hinge."""
-        slopes = []
-        for node in nodes:
-            if self.structure.members[self.mesh.node_member[node]].element_type.has_block(SLOPE):
-                b = self.cmap.block_of(node, SLOPE)
-                if not any((self.cmap.dofs[b] == self.cmap.dofs[c]).all() for c in slopes):
-                    slopes.append(b)
-        if not slopes:
-            raise ModelError(f"{where}: only bars meet there, and a bar has no slope to clamp: use kind = 'pinned'")
-        return slopes if at_hinge else slopes[:1]
 
     def _mass_data(self) -> np.ndarray:
         """Mass matrix entries in the CSR pattern's data."""
@@ -217,31 +195,26 @@ class System:
         for g, group in zip(self.groups, self.mesh.groups):
             if not len(group.elements):
                 continue
-            t = group.element_type
-            els = group.elements
-            rho_A = np.array([m.rho_A for m in self.structure.members])[self.mesh.element_member[els]]
-            masses = reduce_matrices(g, t.mass_matrices(self.mesh.element_length[els], rho_A, g.parameters))
+            masses = reduce_matrices(g, group.element_type.mass_matrices(g.parameters))
             self.pattern.add(g.dofs, masses, data)
         return data
 
     @property
     def external_force(self) -> np.ndarray:
         """The constant forces (gravity and the loads without an amplitude) on the reduced coordinates."""
-        return self.loads.forces[0]
+        return self.loads.forces.forces[0]
 
     def element_vectors(self, per_length: np.ndarray) -> list[np.ndarray]:
-        """Forces per undeformed length (members, 2) [N/m], constant along each member, as every
+        """Forces per undeformed length (members, d) [N/m], constant along each member, as every
         group's element vectors (k, c)."""
         mesh = self.mesh
         return [
-            group.element_type.load_vectors(
-                mesh.element_length[group.elements], per_length[mesh.element_member[group.elements]]
-            )
-            for group in mesh.groups
+            group.element_type.load_vectors(g.parameters, per_length[mesh.element_member[group.elements]])
+            for g, group in zip(self.groups, mesh.groups)
         ]
 
     def distributed_force(self, per_length: np.ndarray) -> np.ndarray:
-        """Forces per undeformed length (members, 2) [N/m] on the reduced coordinates."""
+        """Forces per undeformed length (members, d) [N/m] on the reduced coordinates."""
         vectors = self.element_vectors(per_length)
         return sum((reduce_vectors(g, f, self.n) for g, f in zip(self.groups, vectors)), np.zeros(self.n))
 
@@ -263,22 +236,17 @@ class System:
         where = positions(rows, self.pattern.indices)
         mass = np.zeros(size)
         np.add.at(mass, where[where >= 0], self.mass_data[where >= 0])
-        jac, hess = cons.entries(self.constraints, self.n)
-        constraints = self.constraints._replace(
-            jac_pos=np.stack([positions(*jac[0]), positions(*jac[1])], axis=1), hess_pos=positions(*hess)
-        )
-        kinds = (constraints,)
-        if self.drives.index.shape[0]:  # (a structure without drives compiles no drive kernel)
-            jac = cons.drive_entries(self.drives, self.n)
-            kinds += (self.drives._replace(jac_pos=np.stack([positions(*jac[0]), positions(*jac[1])], axis=1)),)
+        # the kinds the structure uses (compiled code is specialized to them), or one without rows
+        kinds = tuple(cons.with_positions(kind, positions, self.n) for kind in self.constraints)
+        loads = self.loads._replace(moments=tuple(kind.with_positions(positions) for kind in self.loads.moments))
         return Equations(
-            loads=applied.with_positions(self.loads, positions),
+            loads=loads,
             mass=mass,
             # the element types the structure uses: an empty group would still cost every pass
             # the reference counting of its arrays (about 0.6 us; compiled code is specialized
             # to the types present)
             elements=tuple(with_positions(g, positions) for g in self.groups if g.dofs.shape[0]),
-            constraints=kinds,
+            constraints=kinds or (SlopeAngle.from_rows([], self.cmap, 0),),
             mass_csr=self.mass,
         )
 
@@ -329,8 +297,8 @@ class System:
 
     @property
     def size(self) -> float:
-        """The structure's extent [m]: the largest span of its nodes in x or y."""
-        return float(np.ptp(self.mesh.node_xy, axis=0).max())
+        """The structure's extent [m]: the largest span of its nodes along an axis."""
+        return float(np.ptp(self.mesh.node_position, axis=0).max())
 
     def energies(self, q: np.ndarray, v: np.ndarray) -> tuple[float, float, float]:
         """Kinetic, strain and potential energy (of gravity and the constant loads) at q, v."""
@@ -338,8 +306,17 @@ class System:
 
     def constraint_violation(self, q: np.ndarray, t: float = 0.0) -> float:
         """max |C(q, t)| over the constraints (0 without)."""
-        values = np.concatenate([cons.values(self.constraints, q), cons.values(self.drives, q, t)])
-        return float(np.abs(values).max(initial=0.0))
+        values = [kind.values(q, t) for kind in self.constraints]
+        return float(np.abs(np.concatenate([np.zeros(0), *values])).max(initial=0.0))
+
+    def tangent_and_jacobian(self, q: np.ndarray, lam: np.ndarray, t: float = 0.0, load_factor: float = 0.0):
+        """The tangent stiffness K(q, t) + lam C_qq (n x n, sparse), with the loads' stiffness times
+        load_factor (the moments'), and the constraint Jacobian C_q (m x n) at q, lam (unscaled) and time t."""
+        n = self.n
+        data, R = np.zeros(self.pattern.nnz), np.zeros(self.N)
+        evaluate(self.equations(), q, q, lam, 1.0, 0.0, load_factor, t, R, data, True, False)
+        full = self.csr(data)
+        return full[:n, :n], full[n:, :n]
 
     def element_values(self, q: np.ndarray, group: int, elements=None, rates: bool = False) -> np.ndarray:
         """Element coordinates (..., k, c) of a group's elements (all, or those at the indices
@@ -355,10 +332,12 @@ class System:
         return out
 
     def constraint_dofs(self) -> np.ndarray:
-        """(m, 4) reduced coordinates each constraint couples, -1 for none."""
-        drives = np.full((len(self.drives.index), 4), -1, dtype=np.int64)
-        drives[:, :2] = self.drives.dofs
-        return np.concatenate([self.constraints.dofs, drives])
+        """(m, w) reduced coordinates each constraint couples, -1 for none (padded to the widest kind)."""
+        width = max([kind.dofs.shape[1] for kind in self.constraints], default=0)
+        out = -np.ones((self.m, width), dtype=np.int64)
+        for kind in self.constraints:
+            out[kind.index, : kind.dofs.shape[1]] = kind.dofs
+        return out
 
     def unknown_groups(self) -> np.ndarray:
         """(N,) a label per unknown: the coordinates of one mesh node, or of all the nodes at one
@@ -378,20 +357,13 @@ class System:
 
     def describe_unknown(self, i: int) -> str:
         """Where unknown i of x = [q, lam] lives, in the user's terms."""
-        if i >= self.n + len(self.constraints.index):
-            row = i - self.n
-            what = ("x", "y", "slope angle")[int(self.drives.kind[row - len(self.constraints.index)])]
-            drive = next(d for d, rows in zip(self.structure.drives, self.drive_rows) if row in rows)
-            return f"drive ({what}) at {drive.point}"
         if i >= self.n:
-            pair = self.cmap.slope_pairs[i - self.n]
-            return f"slope constraint of the joint at {self.cmap.joints[pair.joint].xy}"
+            return self.constraint_labels[i - self.n]
         b = int(np.argwhere(self.cmap.dofs == i)[0, 0])
         node = int(self.cmap.block_node[b])
         member = int(self.mesh.node_member[node])
         local = node - self.mesh.member_first_node[member]
-        what = "position" if self.cmap.block_name[b] == POSITION else "slope"
-        return f"{what} of node {local} of member {self.structure.members[member].name!r}"
+        return f"{self.cmap.block_type[b].meaning} of node {local} of member {self.structure.members[member].name!r}"
 
     def describe(self) -> str:
         """The system's size and the linear solver chosen for it, with the reason."""

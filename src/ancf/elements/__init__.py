@@ -1,8 +1,19 @@
-"""The element types: each a module with its declaration and kernels, registered here by the
-name a member gives ("beam", "bar")."""
+"""The element types: each a module with its declaration and kernels, registered here by the kind
+a member names ("beam", "bar") and the dimension of the structure."""
 
 from ancf.elements.bar2d import BAR2D
 from ancf.elements.base import ElementType
 from ancf.elements.cable2d import CABLE2D
+from ancf.errors import ModelError
 
-ELEMENT_TYPES: dict[str, ElementType] = {"beam": CABLE2D, "bar": BAR2D}
+ELEMENT_TYPES: dict[tuple[str, int], ElementType] = {("beam", 2): CABLE2D, ("bar", 2): BAR2D}
+MEMBER_KINDS = tuple(dict.fromkeys(kind for kind, _ in ELEMENT_TYPES))
+
+
+def element_type(kind: str, dimension: int) -> ElementType:
+    """The element type of a member of `kind` in a structure of `dimension`."""
+    found = ELEMENT_TYPES.get((kind, dimension))
+    if found is None:
+        offered = sorted(d for k, d in ELEMENT_TYPES if k == kind)
+        raise ModelError(f"no element of kind {kind!r} in {dimension} dimensions (offered in: {offered})")
+    return found

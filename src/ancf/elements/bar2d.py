@@ -14,6 +14,7 @@ import numpy as np
 from numba import njit
 
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
+from ancf.elements.nodes import POINT_2D
 
 # Batch work array (elements.base): E (4 rows), A (4), F (4), then L, EA, RA (rho A) and MC, the
 # mass coupling: 1 for the consistent mass, 0 for the lumped one (off-diagonal MC, diagonal 3 - MC,
@@ -42,15 +43,6 @@ def _load_parameters(p, start, nb, w):
         w[_EA + j] = p.EA[start + j]
         w[_RA + j] = p.rho_A[start + j]
         w[_MC + j] = p.mass_coupling[start + j]
-
-
-BLOCKS = (("r", 2),)  # per node: position
-_COORDINATES = 2 * sum(size for _, size in BLOCKS)  # two nodes
-
-
-@coordinates.register(BarParameters)
-def _coordinates(parameters):
-    return _COORDINATES
 
 
 @batch_forces.register(BarParameters)
@@ -130,18 +122,18 @@ def parameters(lengths, properties: dict, integration_name: str = "") -> BarPara
     )
 
 
-def mass_matrices(L, rho_A, parameters: BarParameters) -> np.ndarray:
+def mass_matrices(parameters: BarParameters) -> np.ndarray:
     """Mass matrices (n, 4, 4), consistent or lumped as the parameters say."""
-    m = np.asarray(rho_A, dtype=float) * np.asarray(L, dtype=float) / 6.0
+    m = parameters.rho_A * parameters.L / 6.0
     off = m * parameters.mass_coupling
     pattern = np.array([[1.0, 0.0], [0.0, 1.0]])
     blocks = np.stack([np.stack([3 * m - off, off], 1), np.stack([off, 3 * m - off], 1)], 1)  # (n, 2, 2)
     return np.einsum("eab,cd->eacbd", blocks, pattern).reshape(-1, 4, 4)
 
 
-def load_vectors(L, force_per_length) -> np.ndarray:
+def load_vectors(parameters: BarParameters, force_per_length) -> np.ndarray:
     """Generalized forces (n, 4) of constant forces per undeformed length w (n, 2): w L / 2 at each node."""
-    half = 0.5 * np.asarray(L, dtype=float)[:, None] * np.asarray(force_per_length, dtype=float).reshape(-1, 2)
+    half = 0.5 * parameters.L[:, None] * np.asarray(force_per_length, dtype=float).reshape(-1, 2)
     return np.concatenate([half, half], axis=1)
 
 
@@ -166,9 +158,8 @@ def sample_points(integration_name: str = "") -> np.ndarray:
 
 BAR2D = ElementType(
     name="bar2d",
-    dimension=2,
+    node_type=POINT_2D,
     nodes=2,
-    blocks=BLOCKS,
     properties=("EA", "rho_A", "lumped_mass"),
     integrations=(),
     batch_rows=BATCH_ROWS,
@@ -178,3 +169,9 @@ BAR2D = ElementType(
     section_values=section_values,
     sample_points=sample_points,
 )
+_COORDINATES = BAR2D.coordinates  # a compile-time constant of the kernels
+
+
+@coordinates.register(BarParameters)
+def _coordinates(parameters):
+    return _COORDINATES

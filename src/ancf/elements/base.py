@@ -1,7 +1,7 @@
 """What an element type declares, and the compiled entry points through which assembly calls its kernels.
 
-An element type is a declaration (`ElementType`: dimension, nodes, nodal coordinate blocks,
-the member properties it needs, its quadrature options) plus kernels that work on a batch of up
+An element type is a declaration (`ElementType`: its node type, which owns the nodal coordinate
+blocks and the dimension, the nodes per element, the member properties it needs, its quadrature options) plus kernels that work on a batch of up
 to CHUNK elements at once. Assembly, joints, post-processing and output read the declaration;
 none of them knows how many coordinates an element has.
 
@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ancf.dispatch import generic
+from ancf.elements.nodes import Block, NodeType
 
 CHUNK = 64
 
@@ -31,21 +32,28 @@ class ElementType:
     """The declaration of an element type: what the rest of ancf may know about it."""
 
     name: str
-    dimension: int
+    node_type: NodeType
     nodes: int  # per element
-    blocks: tuple[tuple[str, int], ...]  # coordinate blocks of a node, e.g. (("r", 2), ("r_s", 2))
-    properties: tuple[str, ...]  # member properties each element needs, e.g. ("EA", "EI", "rho_A")
+    properties: tuple[str, ...]  # member properties each element needs (ancf.model.Member), e.g. ("EA", "EI", "rho_A")
     integrations: tuple[str, ...]  # quadrature options, the default first
     batch_rows: int  # rows of the batch work array
     parameters: Callable  # (lengths, {property: values}, integration) -> the kernels' parameters
-    mass_matrices: Callable  # (lengths, rho_A, parameters) -> (elements, c, c)
-    load_vectors: Callable  # (lengths, force per length (elements, dimension)) -> (elements, c)
+    mass_matrices: Callable  # (parameters) -> (elements, c, c)
+    load_vectors: Callable  # (parameters, force per length (elements, dimension)) -> (elements, c)
     section_values: Callable  # (e (..., p, c), lengths (p,), xi (p,)) -> SectionSample of arrays (..., p)
     sample_points: Callable  # (integration) -> xi in [0, 1] where the axial strain is meaningful
 
     @property
+    def dimension(self) -> int:
+        return self.node_type.dimension
+
+    @property
+    def blocks(self) -> tuple[Block, ...]:
+        return self.node_type.blocks
+
+    @property
     def node_coordinates(self) -> int:
-        return sum(size for _, size in self.blocks)
+        return self.node_type.size
 
     @property
     def coordinates(self) -> int:
@@ -56,26 +64,19 @@ class ElementType:
         """Entries of the packed upper triangle of an element matrix."""
         return self.coordinates * (self.coordinates + 1) // 2
 
-    def has_block(self, name: str) -> bool:
-        return any(b == name for b, _ in self.blocks)
-
-    def block_slice(self, node: int, name: str) -> slice:
-        """Where block `name` of the element's node `node` (0 .. nodes - 1) sits in its coordinates."""
-        start = node * self.node_coordinates
-        for block, size in self.blocks:
-            if block == name:
-                return slice(start, start + size)
-            start += size
-        raise KeyError(f"element {self.name!r} has no coordinate block {name!r}")
+    def block_slice(self, node: int, block: Block) -> slice:
+        """Where `block` of the element's node `node` (0 .. nodes - 1) sits in its coordinates."""
+        start = node * self.node_coordinates + sum(b.size for b in self.blocks[: self.node_type.block_index(block)])
+        return slice(start, start + block.size)
 
     def slot_block_start(self) -> np.ndarray:
         """For every element coordinate, the index of the first coordinate of its block."""
         starts = []
         for node in range(self.nodes):
             start = node * self.node_coordinates
-            for _, size in self.blocks:
-                starts += [start] * size
-                start += size
+            for block in self.blocks:
+                starts += [start] * block.size
+                start += block.size
         return np.array(starts, dtype=np.int64)
 
     def upper_pairs(self) -> np.ndarray:

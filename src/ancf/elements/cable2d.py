@@ -15,6 +15,8 @@ import numpy as np
 from numba import njit
 
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
+from ancf.elements.hermite import LOAD, MASS, basis, coefficients
+from ancf.elements.nodes import POINT_SLOPE_2D
 from ancf.quadrature import Rule, gauss, lobatto3
 
 
@@ -47,25 +49,6 @@ def integration(name: str) -> Integration:
 INTEGRATIONS = ("lobatto", "gauss")
 
 
-def shape_functions(xi: float, L: float) -> np.ndarray:
-    """The Hermite functions S_1..S_4 at xi = s/L."""
-    return np.array(
-        [1 - 3 * xi**2 + 2 * xi**3, L * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, L * (xi**3 - xi**2)]
-    )
-
-
-@njit(cache=True, inline="always")
-def _coefficients(xi):
-    """dS_n/ds and d2S_n/ds2 at xi without their powers of 1/L, as 4-tuples c and d.
-
-    dS_n/ds = c_n / L^(1 - n % 2) and d2S_n/ds2 = d_n / L^(2 - n % 2) for the Hermite functions
-    of shape_functions.
-    """
-    c0, c1, c3 = 6.0 * xi * xi - 6.0 * xi, 1.0 - 4.0 * xi + 3.0 * xi * xi, 3.0 * xi * xi - 2.0 * xi
-    d0, d1, d3 = 12.0 * xi - 6.0, 6.0 * xi - 4.0, 6.0 * xi - 2.0
-    return (c0, c1, -c0, c3), (d0, d1, -d0, d3)
-
-
 # Packed upper triangle of a symmetric 8 x 8 element matrix: entry (i, j), i <= j, at UPPER[i, j]
 # (and UPPER[j, i]) of a 36-vector; UPPER_PAIRS[u] is the (i, j) of entry u.
 UPPER = np.zeros((8, 8), dtype=np.int64)
@@ -84,12 +67,6 @@ ROW_E, ROW_A, ROW_F, ROW_L, ROW_EA, ROW_EI, ROW_RA = 0, 8, 16, 24, 25, 26, 27
 _G, _W, _H, _P = 28 * CHUNK, 36 * CHUNK, 37 * CHUNK, 43 * CHUNK  # scratch rows (offsets)
 BATCH_ROWS = 47
 _E, _A, _L, _EA, _EI, _RA, _F = (r * CHUNK for r in (ROW_E, ROW_A, ROW_L, ROW_EA, ROW_EI, ROW_RA, ROW_F))
-
-
-_MASS_XI = np.zeros((4, 4))  # int S_i S_j dxi with S2, S4 taken per unit length: M = rhoA L D m D, D = diag(1, L, 1, L)
-_rule = gauss(4)
-for _xi, _w in zip(_rule.points, _rule.weights):
-    _MASS_XI += _w * np.outer(shape_functions(_xi, 1.0), shape_functions(_xi, 1.0))
 
 
 @njit(cache=True, inline="always")
@@ -151,7 +128,7 @@ def elastic_forces(nb, w, K, ax_xi, ax_w, bd_xi, bd_w, with_tangent):
 
     # axial term: eps = (a.a - 1)/2 with a = r' = sum_n s0_n e_n, deps/de_(2n+c) = s0_n a_c
     for p in range(ax_xi.shape[0]):
-        c, _ = _coefficients(ax_xi[p])
+        c, _ = coefficients(ax_xi[p])
         wp = ax_w[p]
         for j in range(nb):
             il = w[_P + C + j]
@@ -180,7 +157,7 @@ def elastic_forces(nb, w, K, ax_xi, ax_w, bd_xi, bd_w, with_tangent):
 
     # bending term: kappa = c / nn with c = a x b (a = r', b = r'' = sum_n s1_n e_n), nn = a.a
     for p in range(bd_xi.shape[0]):
-        c, d = _coefficients(bd_xi[p])
+        c, d = coefficients(bd_xi[p])
         wp = bd_w[p]
         for j in range(nb):
             il, il2 = w[_P + C + j], w[_P + 2 * C + j]
@@ -257,7 +234,7 @@ def inertia_forces(nb, w):
                 L = w[_L + j]
                 v = 0.0
                 for m in range(4):
-                    v += _MASS_XI[n, m] * (L if m % 2 else 1.0) * w[_A + (2 * m + c) * C + j]
+                    v += MASS[n, m] * (L if m % 2 else 1.0) * w[_A + (2 * m + c) * C + j]
                 w[_F + (2 * n + c) * C + j] += w[_RA + j] * L * (L if n % 2 else 1.0) * v
 
 
@@ -268,13 +245,13 @@ def element_energies(nb, w, ax_xi, ax_w, bd_xi, bd_w):
     C = CHUNK
     strain = 0.0
     for p in range(ax_xi.shape[0]):
-        c, d = _coefficients(ax_xi[p])
+        c, d = coefficients(ax_xi[p])
         for j in range(nb):
             a0, a1, _, _ = _r_derivatives_at(w, j, c, d, 1.0 / w[_L + j])
             eps = 0.5 * (a0 * a0 + a1 * a1 - 1.0)
             strain += 0.5 * ax_w[p] * w[_L + j] * w[_EA + j] * eps * eps
     for p in range(bd_xi.shape[0]):
-        c, d = _coefficients(bd_xi[p])
+        c, d = coefficients(bd_xi[p])
         for j in range(nb):
             a0, a1, b0, b1 = _r_derivatives_at(w, j, c, d, 1.0 / w[_L + j])
             kappa = (a0 * b1 - a1 * b0) / (a0 * a0 + a1 * a1)
@@ -284,7 +261,7 @@ def element_energies(nb, w, ax_xi, ax_w, bd_xi, bd_w):
         for m in range(4):
             for j in range(nb):
                 L = w[_L + j]
-                scale = 0.5 * w[_RA + j] * L * _MASS_XI[n, m] * (L if n % 2 else 1.0) * (L if m % 2 else 1.0)
+                scale = 0.5 * w[_RA + j] * L * MASS[n, m] * (L if n % 2 else 1.0) * (L if m % 2 else 1.0)
                 vv = (
                     w[_A + 2 * n * C + j] * w[_A + 2 * m * C + j]
                     + w[_A + (2 * n + 1) * C + j] * w[_A + (2 * m + 1) * C + j]
@@ -313,15 +290,6 @@ def _load_parameters(p, start, nb, w):
         w[_EA + j] = p.EA[start + j]
         w[_EI + j] = p.EI[start + j]
         w[_RA + j] = p.rho_A[start + j]
-
-
-BLOCKS = (("r", 2), ("r_s", 2))  # per node: position, slope
-_COORDINATES = 2 * sum(size for _, size in BLOCKS)  # two nodes
-
-
-@coordinates.register(CableParameters)
-def _coordinates(parameters):
-    return _COORDINATES
 
 
 @batch_forces.register(CableParameters)
@@ -357,37 +325,27 @@ def parameters(lengths, properties: dict, integration_name: str) -> CableParamet
     )
 
 
-def mass_matrices(L, rho_A, parameters=None) -> np.ndarray:
-    """Consistent mass matrices int rhoA S^T S ds (n, 8, 8) of elements of lengths L (n,) and
-    rhoA (n,), integrated exactly (degree 6)."""
-    L, rho_A = np.atleast_1d(np.asarray(L, dtype=float)), np.atleast_1d(np.asarray(rho_A, dtype=float))
+def mass_matrices(parameters: CableParameters) -> np.ndarray:
+    """Consistent mass matrices int rhoA S^T S ds (n, 8, 8) of the elements, integrated exactly (degree 6)."""
+    L, rho_A = parameters.L, parameters.rho_A
     D = np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)  # S2, S4 carry a factor L
-    m = (rho_A * L)[:, None, None] * _MASS_XI * D[:, :, None] * D[:, None, :]
+    m = (rho_A * L)[:, None, None] * MASS * D[:, :, None] * D[:, None, :]
     return np.einsum("enm,cd->encmd", m, np.eye(2)).reshape(-1, 8, 8)
 
 
-_LOAD_XI = np.zeros(4)  # int S_i dxi with S2, S4 taken per unit length
-for _xi, _w in zip(gauss(2).points, gauss(2).weights):
-    _LOAD_XI += _w * shape_functions(_xi, 1.0)
-
-
-def load_vectors(L, force_per_length) -> np.ndarray:
-    """Generalized forces int S^T w ds (n, 8) of constant forces per undeformed length w (n, 2)
-    on elements of lengths L (n,)."""
-    L = np.atleast_1d(np.asarray(L, dtype=float))
+def load_vectors(parameters: CableParameters, force_per_length) -> np.ndarray:
+    """Generalized forces int S^T w ds (n, 8) of constant forces per undeformed length w (n, 2) on the elements."""
+    L = parameters.L
     w = np.asarray(force_per_length, dtype=float).reshape(-1, 2)
-    s = L[:, None] * _LOAD_XI * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
+    s = L[:, None] * LOAD * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
     return (s[:, :, None] * w[:, None, :]).reshape(-1, 8)
 
 
 def section_values(e, L, xi) -> SectionSample:
     """Strain, curvature, position and unit axis tangent at xi (p,) of elements of lengths L (p,)
     with coordinates e (..., p, 8): one state or many (leading axes)."""
-    e, L, xi = np.asarray(e, dtype=float), np.asarray(L, dtype=float), np.asarray(xi, dtype=float)
-    x2, x3 = xi * xi, xi * xi * xi
-    S = np.stack([1 - 3 * x2 + 2 * x3, L * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)], axis=-1)
-    dS = np.stack([(6 * x2 - 6 * xi) / L, 1 - 4 * xi + 3 * x2, (6 * xi - 6 * x2) / L, 3 * x2 - 2 * xi], axis=-1)
-    ddS = np.stack([(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L], axis=-1)
+    e = np.asarray(e, dtype=float)
+    S, dS, ddS = basis(xi, L)
     nodal = e.reshape(e.shape[:-1] + (4, 2))
     r, a, b = (np.einsum("pn,...pnc->...pc", f, nodal) for f in (S, dS, ddS))
     n = a[..., 0] ** 2 + a[..., 1] ** 2
@@ -407,9 +365,8 @@ def sample_points(integration_name: str) -> np.ndarray:
 
 CABLE2D = ElementType(
     name="cable2d",
-    dimension=2,
+    node_type=POINT_SLOPE_2D,
     nodes=2,
-    blocks=BLOCKS,
     properties=("EA", "EI", "rho_A"),
     integrations=INTEGRATIONS,
     batch_rows=BATCH_ROWS,
@@ -419,3 +376,9 @@ CABLE2D = ElementType(
     section_values=section_values,
     sample_points=sample_points,
 )
+_COORDINATES = CABLE2D.coordinates  # a compile-time constant of the kernels
+
+
+@coordinates.register(CableParameters)
+def _coordinates(parameters):
+    return _COORDINATES

@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 import ancf
-from ancf.constraints import drive_blocks
 from ancf.post import JointSideTable, SectionValues, joint_side_table, member_nodes, member_values, sample_points
 from ancf.solution import Trajectory
 from ancf.solvers.modal import Modes
@@ -192,16 +191,15 @@ class Results:
 
 def drive_reactions(system: System, q: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each drive's reaction force (k, drives, 2) and moment (k, drives) on the structure at states q
-    (k, n) with multipliers lam (k, m): -lam of its x and y rows, and lam |r'| of its slope-angle rows
-    (the moment whose virtual work M dtheta is that of -lam C_q dq, with C = r' . n(phi))."""
+    (k, n) with multipliers lam (k, m): the reactions of its x and y rows, and the sum of those of its
+    slope-angle rows (Drive.reactions)."""
     d, k = system.drives, q.shape[0]
     force, moment = np.zeros((k, len(system.drive_rows), 2)), np.zeros((k, len(system.drive_rows)))
     first = d.index[0] if len(d.index) else 0
-    slope_length = np.array([np.hypot(*drive_blocks(d, state).T) for state in q]).reshape(k, len(d.index))
+    reactions = d.reactions(q, lam).reshape(k, len(d.index))
     for i, rows in enumerate(system.drive_rows):
-        force[:, i] = -lam[:, rows[:2]]
-        angles = rows[2:]  # the slope-angle rows (none for a pinned drive)
-        moment[:, i] = (lam[:, angles] * slope_length[:, angles - first]).sum(axis=1)
+        force[:, i] = reactions[:, rows[:2] - first]
+        moment[:, i] = reactions[:, rows[2:] - first].sum(axis=1)  # the slope-angle rows (none when pinned)
     return force, moment
 
 
@@ -363,7 +361,7 @@ def write_hdf5(results: Results, model, path: Path) -> None:
                 index=i, kind=m.kind, length=m.length, elements=m.elements, EA=m.EA, EI=m.EI, start=m.start, end=m.end
             )
             put(g, "node_coordinates", results.node_coordinates(m.name)).attrs["blocks"] = [
-                f"{name}:{size}" for name, size in m.element_type.blocks
+                f"{b.name}:{b.size}" for b in m.element_type.blocks
             ]
             put(g, "node_reference", member_nodes(s, s.q0, m.name))
             values = results.members[m.name]

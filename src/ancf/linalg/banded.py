@@ -122,7 +122,7 @@ def _ldlt_solve(U, w, b):
 # Half-bandwidths compiled as constants, which lets LLVM unroll the inner loops (3x faster): that of a
 # chain of beam elements, one element's coordinates less one, and one more with a method-C joint
 # (chain_order).
-_CHAIN = ELEMENT_TYPES["beam"].coordinates - 1
+_CHAIN = ELEMENT_TYPES[("beam", 2)].coordinates - 1
 _CHAIN_C = _CHAIN + 1  # a name, not an expression: a literal argument makes Numba compile for that width
 
 

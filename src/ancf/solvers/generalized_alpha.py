@@ -28,7 +28,7 @@ from ancf.assembly import csr_matvec_add
 from ancf.errors import Interrupted, SolverError, caused_by_ctrl_c
 from ancf.initial import constraint_acceleration, constraint_velocity
 from ancf.linalg import factor_and_solve
-from ancf.loads import load_scale, step_work
+from ancf.loads import applied_scale, step_work
 from ancf.solution import StepRecord, Trajectory
 from ancf.solvers.newton import (
     CONVERGED,
@@ -134,7 +134,7 @@ def _iteration(eq, scheme, q, lam, a, h, t1, Ma):
     Ma[:] = 0.0
     csr_matvec_add(eq.mass_csr.indptr, eq.mass_csr.indices, eq.mass_csr.data, a, Ma)
     scale = beta_p * scheme.typical_mass + scheme.typical_stiffness
-    F_ref = max(load_scale(eq.loads, t1), np.sqrt(_dot(Ma, Ma)), 1e-300)
+    F_ref = max(applied_scale(eq.loads, t1), np.sqrt(_dot(Ma, Ma)), 1e-300)
     if scheme.driven:
         F_ref = max(F_ref, reaction_scale(eq, q, t1, lam, scale))
     return Iteration(
@@ -252,9 +252,8 @@ class _Stepper:
         m_typical, k_typical = system.typical_mass_and_stiffness()
         self.size = 1.0 + system.size
         g = method
-        driven = bool(system.drives.index.size)
-        loads = system.loads
-        working = driven or loads.forces.shape[0] > 1 or bool(loads.moment.size)
+        driven = system.driven
+        working = driven or system.loads_vary
         self.scheme = Scheme(g.alpha_m, g.alpha_f, g.beta, g.gamma, m_typical, k_typical, self.size, driven, working)
         self.settings = newton.compiled()
         self.work = work(system.N, newton.max_iterations)
@@ -369,7 +368,7 @@ def _initial_coordinates(system: System, initial) -> tuple[np.ndarray, np.ndarra
     """(q, v) at t = 0, checked against the joints and drives: the reference at rest if initial is None."""
     if initial is None:
         q, v = system.q0, np.zeros(system.n)
-        if not system.drives.index.size:  # the reference at rest keeps the joints' constraints
+        if not system.driven:  # the reference at rest keeps the joints' constraints
             return q, v
     else:
         q, v = (np.array(x, dtype=float) for x in initial)
@@ -384,7 +383,7 @@ def _initial_coordinates(system: System, initial) -> tuple[np.ndarray, np.ndarra
     if max(position, velocity) > 1e-8:
         start = "the reference at rest" if initial is None else "the initial state"
         hint, which = "", "joints'"
-        if system.drives.index.size:
+        if system.driven:
             which = "joints' and drives'"
             hint = (
                 ": a drive that moves at t = 0 needs a start that moves with it (initial velocities, e.g. "

@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ancf.errors import SolverError
-from ancf.loads import load_scale
+from ancf.loads import applied_scale
 from ancf.solvers.newton import (
     CONVERGED,
     FAILURES,
@@ -84,7 +84,7 @@ def solve_static(
     _, k_typical = system.typical_mass_and_stiffness()
     size = 1.0 + system.size
     time = float(time)
-    F_norm, driven = load_scale(system.loads, time), bool(system.drives.index.size)
+    F_norm, driven = applied_scale(system.loads, time), system.driven
     zeros = np.zeros(system.n)  # rates: statics moves nothing
     w = work(system.N, settings.max_iterations)
     q, lam_hat = system.q0, np.zeros(system.m)

@@ -1,0 +1,66 @@
+"""Constraint kinds: constraints C(q, t) = 0 on reduced coordinates, with multipliers, behind one protocol.
+
+A kind is a NamedTuple class of arrays with one row per constraint. Every kind has the fields
+
+- ``index`` (m,): the place of each row's multiplier in lam;
+- ``dofs`` (m, w): the reduced coordinates a row couples (-1: none);
+- ``jac_pos`` (m, 2, w): where C_q goes in Newton's matrix, in row lam_i and in column lam_i (-1: nowhere);
+- ``hess_pos`` (m, w, w): where lam_i C_qq goes ((m, 0, 0) for a kind linear in q);
+
+compiled kernels registered for `constraint_terms` and `constraint_work` below, and the methods
+
+- ``from_rows(rows, cmap, first)`` (a class method): the kind's arrays from the rows that joints,
+  supports and drives describe (each row a small dataclass of the kind's module), multipliers from `first`;
+- ``values(q, t)``: C(q, t), unscaled; ``time_rates(q, t)``: C_t;
+- ``accelerations(q, v, t)``: gamma, the right-hand side of C_q a = gamma, or None where the system
+  is to differentiate C_q v along v itself;
+- ``reactions(q, lam)``: (k, m) what each row applies to the structure in the user's terms (a
+  force component [N] or a moment [N m]) at k states.
+
+`scale` makes the constraint rows as large as the coordinate rows they couple (ancf.solvers.newton).
+"""
+
+import numpy as np
+
+from ancf.dispatch import generic
+
+
+@generic
+def constraint_terms(constraints, q, t, lam, scale, R, data, with_tangent):
+    """Add the constraints' share at time t of the residual R (coordinates, then multipliers):
+    ``scale C_q^T lam`` to the coordinate rows and ``scale C`` to the constraint rows; with_tangent,
+    ``scale C_q`` (both triangles) and ``scale lam C_qq`` to Newton's matrix data."""
+
+
+@generic
+def constraint_work(constraints, q0, q1, t0, t1, lam0, lam1):
+    """The work of the constraints' reactions over a step from (t0, q0, lam0) to (t1, q1, lam1): the
+    integral of lam C_t, as the mean multipliers times the change of C(q_mid, t) from t0 to t1 (exact
+    for the increment of the motion, so a ramp's corner inside the step costs no accuracy)."""
+
+
+def clique(kind, n: int) -> np.ndarray:
+    """(m, 1 + w): each row's multiplier (unknown n + index) with the coordinates it couples: its
+    rows and columns of Newton's matrix (C_q, and C_qq between the coordinates)."""
+    return np.concatenate([(n + kind.index)[:, None], kind.dofs], axis=1)
+
+
+def with_positions(kind, positions, n: int):
+    """The kind with the positions of its entries in a storage of Newton's matrix, where
+    positions(rows, cols) gives the index of each entry (-1: not stored)."""
+    rows = np.broadcast_to((n + kind.index)[:, None], kind.dofs.shape)
+    jac_pos = np.stack([positions(rows, kind.dofs), positions(kind.dofs, rows)], axis=1)
+    hess_pos = kind.hess_pos
+    if hess_pos.shape[1]:
+        m, w = kind.dofs.shape
+        hess_pos = positions(
+            np.broadcast_to(kind.dofs[:, :, None], (m, w, w)), np.broadcast_to(kind.dofs[:, None, :], (m, w, w))
+        )
+    return kind._replace(jac_pos=jac_pos, hess_pos=hess_pos)
+
+
+def block_values(dofs: np.ndarray, T: np.ndarray, offset: np.ndarray, x: np.ndarray, rates: bool = False) -> np.ndarray:
+    """Values (..., m, s) of blocks ``T @ x[dofs] + offset`` (T (m, s, w), dofs (m, w), -1: none) at
+    reduced values x (..., n); rates: velocities or accelerations, no offset."""
+    values = np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0)
+    return np.einsum("iab,...ib->...ia", T, values) + (0.0 if rates else offset)

@@ -1,0 +1,85 @@
+"""Load kinds: the applied loads on reduced coordinates, each scaled by an amplitude that is a function of time.
+
+Two kinds: the forces (`Forces`: point, distributed and gravity loads, grouped by amplitude into
+patterns) and the concentrated moments, whose kind belongs to the node type they act on (in the
+plane `PlanarMoments`, through the slope's angle). A kind is a NamedTuple of arrays with compiled
+kernels registered for the generic functions below; `Loads` holds one `Forces` and a tuple of
+moment kinds, and the compiled functions at the end go through them in that order.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import literal_unroll, njit
+
+from ancf.dispatch import generic
+from ancf.time_functions import evaluate_function
+
+
+@generic
+def load_terms(loads, q, t, load_factor, R, data, with_matrix):
+    """R -= load_factor times the kind's loads at q and time t; with_matrix, data -= their tangent
+    (a load that depends on q: a moment through the slope it turns)."""
+
+
+@generic
+def load_scale(loads, t, scale):
+    """scale plus the size of the kind's loads at t (for Newton's relative residual)."""
+
+
+@generic
+def load_work(loads, q0, q1, t0, t1, work):
+    """work plus the work of the kind's loads that vary in time, over a step from (t0, q0) to (t1, q1)."""
+
+
+class Loads(NamedTuple):
+    """The loads as compiled code reads them: the forces, and the moments by node type (at least one
+    kind, maybe without rows)."""
+
+    forces: object  # Forces
+    moments: tuple
+
+
+@njit(cache=True)
+def apply_loads(loads, q, t, load_factor, R, data, with_matrix):
+    """R -= load_factor F_ext(q, t); with_matrix, data -= the loads' tangent."""
+    load_terms(loads.forces, q, t, load_factor, R, data, with_matrix)
+    for m in literal_unroll(loads.moments):
+        if m.value.shape[0]:
+            load_terms(m, q, t, load_factor, R, data, with_matrix)
+
+
+@njit(cache=True)
+def applied_scale(loads, t):
+    """|F_ext(t)| + sum |M(t)|: the size of the applied load, for Newton's relative residual."""
+    scale = load_scale(loads.forces, t, 0.0)
+    for m in literal_unroll(loads.moments):
+        if m.value.shape[0]:
+            scale = load_scale(m, t, scale)
+    return scale
+
+
+@njit(cache=True, inline="always")
+def potential(loads, q):
+    """-F_0 q: the potential energy of the constant forces (gravity and loads without an amplitude)."""
+    v = 0.0
+    forces = loads.forces.forces
+    for i in range(q.shape[0]):
+        v -= forces[0, i] * q[i]
+    return v
+
+
+@njit(cache=True)
+def step_work(loads, q0, q1, t0, t1):
+    """The work of the time-varying forces and of the moments over a step from (t0, q0) to (t1, q1)."""
+    work = load_work(loads.forces, q0, q1, t0, t1, 0.0)
+    for m in literal_unroll(loads.moments):
+        if m.value.shape[0]:
+            work = load_work(m, q0, q1, t0, t1, work)
+    return work
+
+
+def amplitudes(loads: Loads, t) -> np.ndarray:
+    """(instants, functions) every load amplitude at the times t."""
+    f = loads.forces.functions
+    return np.array([[evaluate_function(f, i, float(x))[0] for i in range(f.kind.shape[0])] for x in np.atleast_1d(t)])
