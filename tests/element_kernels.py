@@ -22,14 +22,14 @@ def straight(t: ElementType, L: float, direction=(1.0, 0.0), start=(0.0, 0.0)) -
     values = []
     for node in range(t.nodes):
         xi = node / (t.nodes - 1)
-        for name, _ in t.blocks:
-            values.append(start + xi * L * direction if name == "r" else direction)
+        for block in t.blocks:
+            values.append(start + xi * L * direction if block.is_position else direction)
     return np.concatenate(values)
 
 
 def scales(t: ElementType, L: float) -> np.ndarray:
     """The size of each coordinate: L for positions, 1 for slopes."""
-    return np.concatenate([np.full(size, L if name == "r" else 1.0) for _ in range(t.nodes) for name, size in t.blocks])
+    return np.concatenate([np.full(b.size, L if b.is_position else 1.0) for _ in range(t.nodes) for b in t.blocks])
 
 
 def forces(t: ElementType, e, L, integration="lobatto", rates=None, with_tangent=True, **props):
@@ -61,4 +61,4 @@ def energies(t: ElementType, e, L, integration="lobatto", rates=None, **props):
 
 def mass_matrix(t: ElementType, L: float, rho_A: float, integration="lobatto", **props) -> np.ndarray:
     parameters = t.parameters(np.array([L]), properties(1, rho_A=rho_A, **props), integration)
-    return t.mass_matrices(np.array([L]), np.array([rho_A]), parameters)[0]
+    return t.mass_matrices(parameters)[0]

@@ -6,7 +6,7 @@ test_elements.py.
 
 import numpy as np
 import pytest
-from element_kernels import energies
+from element_kernels import energies, properties
 
 from ancf.elements import cable2d
 
@@ -44,7 +44,7 @@ def test_bending_of_an_arc_is_its_curvature_squared():
 
 def test_uniform_load_has_the_fixed_end_moments():
     w = np.array([0.0, -9.81])
-    f = CABLE.load_vectors(np.array([L]), w[None])[0]
+    f = CABLE.load_vectors(CABLE.parameters(np.array([L]), properties(1), "lobatto"), w[None])[0]
     assert np.allclose(f[[2, 3]], w * L**2 / 12, rtol=1e-14)  # the slope rows: the moments w L^2 / 12
     assert np.allclose(f[[6, 7]], -w * L**2 / 12, rtol=1e-14)
 

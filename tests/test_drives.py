@@ -215,9 +215,7 @@ def test_a_clamped_drive_at_a_hinge_turns_every_beam_there(hinge_x):
 def test_the_drives_time_derivatives_match_finite_differences_along_a_motion():
     """C_q v + C_t and gamma (C_q a = gamma keeps the rows) against central differences of C(q(t), t)
     along q(t) = q + v s + a s^2 / 2, for position and angle rows moving in time."""
-    from ancf import constraints as cons
     from ancf.initial import constraint_acceleration, constraint_velocity
-    from ancf.solvers.modal import tangent_and_constraints
 
     s = ancf.Structure()
     s.add_member("beam", (0, 0), (1, 0), elements=2, width=0.01, height=0.01, E=2e11, density=7800)
@@ -230,9 +228,9 @@ def test_the_drives_time_derivatives_match_finite_differences_along_a_motion():
         rng.standard_normal(system.n),
     )
     t, h = 1.1, 1e-4
-    C = lambda d: cons.drive_values(system.drives, q + v * d + a * d * d / 2, t + d)  # noqa: E731
+    C = lambda d: system.drives.values(q + v * d + a * d * d / 2, t + d)  # noqa: E731
     rate, second = (C(h) - C(-h)) / (2 * h), (C(h) - 2 * C(0.0) + C(-h)) / h**2
-    C_q = tangent_and_constraints(system, q, np.zeros(system.m), t)[1].toarray()
-    assert np.abs(C_q @ v + cons.drive_time_rates(system.drives, q, t) - rate).max() < 1e-6
+    C_q = system.tangent_and_jacobian(q, np.zeros(system.m), t)[1].toarray()
+    assert np.abs(C_q @ v + system.drives.time_rates(q, t) - rate).max() < 1e-6
     assert constraint_velocity(system, q, v, t) == pytest.approx(np.abs(rate).max(), rel=1e-6)
     assert np.abs(C_q @ a - constraint_acceleration(system, q, v, t) - second).max() < 1e-5

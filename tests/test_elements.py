@@ -6,13 +6,14 @@ kernel against the mass matrix, loads that sum to the total force.
 
 import numpy as np
 import pytest
-from element_kernels import energies, forces, mass_matrix, scales, straight
+from element_kernels import energies, forces, mass_matrix, properties, scales, straight
 
 from ancf.elements import ELEMENT_TYPES
-from ancf.joints import rotation
+from ancf.geometry import rotation
 
 L = 0.3
-CASES = [(kind, integration) for kind, t in ELEMENT_TYPES.items() for integration in (t.integrations or ("",))]
+TYPES = {t.name: t for t in ELEMENT_TYPES.values()}
+CASES = [(kind, integration) for kind, t in TYPES.items() for integration in (t.integrations or ("",))]
 
 
 def deformed(t, seed, size=0.25):
@@ -21,19 +22,19 @@ def deformed(t, seed, size=0.25):
     return straight(t, L) + size * rng.standard_normal(t.coordinates) * scales(t, L)
 
 
-@pytest.mark.parametrize("kind", ELEMENT_TYPES)
+@pytest.mark.parametrize("kind", TYPES)
 def test_declaration_is_consistent(kind):
-    t = ELEMENT_TYPES[kind]
-    assert t.coordinates == t.nodes * sum(size for _, size in t.blocks) == len(t.slot_block_start())
+    t = TYPES[kind]
+    assert t.coordinates == t.nodes * sum(b.size for b in t.blocks) == len(t.slot_block_start())
     assert t.packed == len(t.upper_pairs()) == t.coordinates * (t.coordinates + 1) // 2
-    assert t.block_slice(t.nodes - 1, "r").stop <= t.coordinates
+    assert t.block_slice(t.nodes - 1, t.blocks[-1]).stop == t.coordinates
     assert t.batch_rows >= 3 * t.coordinates
 
 
 @pytest.mark.parametrize("kind,integration", CASES)
 @pytest.mark.parametrize("seed", range(4))
 def test_tangent_is_the_derivative_of_the_force(kind, integration, seed):
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     e = deformed(t, seed)
     f, k = forces(t, e, L, integration)
     k_fd = np.empty_like(k)
@@ -51,7 +52,7 @@ def test_tangent_is_the_derivative_of_the_force(kind, integration, seed):
 
 @pytest.mark.parametrize("kind,integration", CASES)
 def test_force_is_the_derivative_of_the_energy(kind, integration):
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     e = deformed(t, 7)
     f, _ = forces(t, e, L, integration, with_tangent=False)
     f_fd = np.empty(t.coordinates)
@@ -68,7 +69,7 @@ def test_force_is_the_derivative_of_the_energy(kind, integration):
 def test_a_batch_of_elements_gives_each_its_own_force_and_tangent(kind, integration):
     """More than one chunk of different elements (lengths, sections, deformations) at once equals
     each element alone: the kernels read every element's own column and parameters."""
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     rng = np.random.default_rng(3)
     count = 64 + 7
     lengths, EA, EI = rng.uniform(0.1, 2.0, count), rng.uniform(1e3, 1e6, count), rng.uniform(0.1, 10.0, count)
@@ -83,7 +84,7 @@ def test_a_batch_of_elements_gives_each_its_own_force_and_tangent(kind, integrat
 @pytest.mark.parametrize("kind,integration", CASES)
 @pytest.mark.parametrize("angle", [0.3, 1.7, -2.9, np.pi])
 def test_rigid_motion_gives_no_strain_and_no_force(kind, integration, angle):
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     direction = rotation(angle) @ [1.0, 0.0]
     e = straight(t, L, direction, start=(3.1, -7.2))
     f, _ = forces(t, e, L, integration, with_tangent=False)
@@ -99,7 +100,7 @@ def test_rigid_motion_gives_no_strain_and_no_force(kind, integration, angle):
 @pytest.mark.parametrize("kind,integration", CASES)
 @pytest.mark.parametrize("lumped", [False, True])
 def test_inertia_and_kinetic_energy_match_the_mass_matrix(kind, integration, lumped):
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     if lumped and "lumped_mass" not in t.properties:
         pytest.skip("consistent mass only")
     rng = np.random.default_rng(4)
@@ -114,15 +115,15 @@ def test_inertia_and_kinetic_energy_match_the_mass_matrix(kind, integration, lum
     assert kinetic == pytest.approx(sum(0.5 * v @ M @ v for v in rates), rel=1e-13)
     assert np.all(np.linalg.eigvalsh(M) > 0) or lumped  # the lumped mass of a beam would not be
     translation = np.concatenate(
-        [[1.0, 0.0] if name == "r" else [0.0, 0.0] for _ in range(t.nodes) for name, _ in t.blocks]
+        [[1.0, 0.0] if b.is_position else [0.0, 0.0] for _ in range(t.nodes) for b in t.blocks]
     )
     assert translation @ M @ translation == pytest.approx(5.0 * L, rel=1e-13)
 
 
-@pytest.mark.parametrize("kind", ELEMENT_TYPES)
+@pytest.mark.parametrize("kind", TYPES)
 def test_load_vector_sums_to_the_total_force(kind):
-    t = ELEMENT_TYPES[kind]
+    t = TYPES[kind]
     w = np.array([0.7, -9.81])
-    f = t.load_vectors(np.array([L]), w[None])[0]
-    positions = sum(f[t.block_slice(node, "r")] for node in range(t.nodes))
+    f = t.load_vectors(t.parameters(np.array([L]), properties(1), (t.integrations or ("",))[0]), w[None])[0]
+    positions = sum(f[t.block_slice(node, t.node_type.position)] for node in range(t.nodes))
     assert np.allclose(positions, w * L, rtol=1e-14)

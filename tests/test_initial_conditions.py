@@ -62,7 +62,7 @@ def test_a_rigid_rotation_turns_at_its_rate(method):
 def test_the_start_keeps_the_constraints_to_second_order():
     """From a moving start (q, v) with C_q v = 0, the accelerations a of the start make
     C(q + v t + a t^2 / 2) = O(t^3): the term -(C_q v)_q v is in them (it is not zero here)."""
-    from ancf.solvers.modal import null_space_basis, tangent_and_constraints
+    from ancf.solvers.modal import null_space_basis
 
     s = ancf.Structure(joint_method="constraint")
     kw = dict(width=0.02, height=0.02, E=2e7, density=RHO)
@@ -71,7 +71,7 @@ def test_the_start_keeps_the_constraints_to_second_order():
     s.add_member("BD", (1, 0), (1.3, -0.5), elements=2, **kw)
     system = ancf.System(s)
     rng = np.random.default_rng(7)
-    C = tangent_and_constraints(system, system.q0, np.zeros(system.m))[1]
+    C = system.tangent_and_jacobian(system.q0, np.zeros(system.m))[1]
     v = null_space_basis(C) @ rng.normal(size=system.n - system.m)  # stretching, turning slopes
     traj = ancf.solve_dynamic(system, 1e-3, 1e-3, output_times=[0.0], initial=(system.q0, v))
     a = traj.a[0]
@@ -112,7 +112,7 @@ def test_motions_the_supports_or_joints_forbid_are_refused():
     ancf.rigid_velocity(pinned, angular_velocity=1.0)  # about the pin: allowed
     bent = ancf.rigid_velocity(system, angular_velocity=1.0)
     ends = system.mesh.find_nodes((1.0, 0.0))  # one node per member end at the joint
-    bent[system.cmap.dofs[system.cmap.block_of(ends[-1], "r_s")][0]] += 0.1  # BC (along y) turns alone
+    bent[system.cmap.dofs[system.cmap.orientation_block(ends[-1])][0]] += 0.1  # BC (along y) turns alone
     with pytest.raises(ValueError, match="violates the joints' constraints"):
         ancf.solve_dynamic(system, 0.01, 1e-3, initial=(system.q0, bent))
 

@@ -5,7 +5,6 @@ import pytest
 from frame_theory import displacement
 
 import ancf
-from ancf import constraints
 from ancf.quadrature import gauss, lobatto3
 from ancf.system import constraint_rows
 
@@ -49,7 +48,8 @@ def test_constraint_jacobian_and_hessian_are_the_derivatives():
         e[i] = h
         J_fd[:, i] = (constraint_terms(system, x + e, scale)[0] - constraint_terms(system, x - e, scale)[0]) / (2 * h)
     assert np.abs(J - J_fd).max() < 1e-6 * np.abs(J).max()
-    assert np.allclose(R[system.n :], scale * constraints.values(system.constraints, x[: system.n]), rtol=1e-12)
+    C = np.concatenate([kind.values(x[: system.n]) for kind in system.constraints])
+    assert np.allclose(R[system.n :], scale * C, rtol=1e-12)
 
 
 def test_constraints_hold_in_the_undeformed_state_and_under_rigid_rotation():
@@ -59,9 +59,9 @@ def test_constraints_hold_in_the_undeformed_state_and_under_rigid_rotation():
     # rotate every slope by the same angle: the relative angles, hence C, do not change
     c, s = np.cos(0.8), np.sin(0.8)
     q = system.q0.copy()
-    for b in np.flatnonzero(cmap.block_name == "r_s"):
-        if np.all(cmap.dofs[b] >= 0) and np.allclose(cmap.T[b], np.eye(2)):
-            r = cmap.block_values(system.q0, b)
+    for b in range(len(cmap.block_type)):
+        if not cmap.block_type[b].is_position and np.all(cmap.dofs[b] >= 0) and np.allclose(cmap.T[b], np.eye(2)):
+            r = cmap.values(system.q0, [b])[0]
             q[cmap.dofs[b]] = (c * r[0] - s * r[1], s * r[0] + c * r[1])
     assert np.count_nonzero(q != system.q0) > 20
     assert system.constraint_violation(q) < 1e-15
@@ -71,7 +71,7 @@ def test_constraints_hold_in_the_undeformed_state_and_under_rigid_rotation():
 def test_coordinate_map_reproduces_the_undeformed_mesh(method):
     system = three_way_joint(method)
     full = nodes(system, system.q0)
-    assert np.allclose(full[:, :2], system.mesh.node_xy, atol=1e-15)
+    assert np.allclose(full[:, :2], system.mesh.node_position, atol=1e-15)
     assert np.allclose(full[:, 2:], system.mesh.node_direction, atol=1e-15)
     # pinned A: its slope (2); 5 interior nodes and the free ends C, D (4 each); the joint B: its
     # position and one slope (method T) or one slope per member (method C)

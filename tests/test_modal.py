@@ -8,8 +8,7 @@ import pytest
 from scipy.optimize import brentq
 
 import ancf
-from ancf import constraints
-from ancf.solvers.modal import null_space_basis, tangent_and_constraints
+from ancf.solvers.modal import null_space_basis
 from ancf.studies.benchmarks import grid_frame
 
 LENGTH, WIDTH, HEIGHT, E, RHO = 1.0, 0.01, 0.01, 2.0e11, 7800.0
@@ -116,8 +115,8 @@ def constraint_jacobian_product(system, q, phi):
     """C_q phi by a central difference of C, which is exact here: the slope-angle constraint is
     bilinear in the slopes, so C(q + e phi) - C(q - e phi) = 2 e C_q phi."""
     e = 1e-3 / np.abs(phi).max()
-    c = system.constraints
-    return (constraints.values(c, q + e * phi) - constraints.values(c, q - e * phi)) / (2.0 * e)
+    (c,) = system.constraints
+    return (c.values(q + e * phi) - c.values(q - e * phi)) / (2.0 * e)
 
 
 @pytest.mark.parametrize("bays, dense", [(2, True), (3, False)], ids=["dense", "sparse"])
@@ -136,7 +135,7 @@ def test_method_c_modes_satisfy_the_constraints_and_are_mass_orthonormal(bays, d
 def test_null_space_basis_of_joints_of_four_members():
     # grid_frame(2)'s middle joint joins four members: three constraints share the first member's slope
     system = ancf.System(grid_frame(2, "constraint", 4))
-    _, C = tangent_and_constraints(system, system.q0, np.zeros(system.m))
+    _, C = system.tangent_and_jacobian(system.q0, np.zeros(system.m))
     Z = null_space_basis(C)
     assert Z.shape == (system.n, system.n - system.m)
     assert abs(C @ Z).max() < 1e-14

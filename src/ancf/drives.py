@@ -6,7 +6,7 @@ the one the members share where they meet rigidly, each beam's at a hinge.
 
 import numpy as np
 
-from ancf.constraints.drive import ANGLE, ROW_NAMES, X, Y, DriveRow
+from ancf.constraints.drive import ANGLE, ROW_NAMES, DriveRow, X, Y
 from ancf.errors import ModelError
 
 

@@ -151,7 +151,7 @@ class System:
         kind by kind in the order the kinds first appear, and every multiplier's label."""
         by_kind: dict[type, list] = {}
         for row in rows:
-            by_kind.setdefault(row.kind, []).append(row)
+            by_kind.setdefault(row.constraint_kind, []).append(row)
         kinds, labels = [], []
         for kind, kind_rows in by_kind.items():
             kinds.append(kind.from_rows(kind_rows, self.cmap, len(labels)))

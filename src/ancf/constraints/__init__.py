@@ -10,7 +10,8 @@ A kind is a NamedTuple class of arrays with one row per constraint. Every kind h
 compiled kernels registered for `constraint_terms` and `constraint_work` below, and the methods
 
 - ``from_rows(rows, cmap, first)`` (a class method): the kind's arrays from the rows that joints,
-  supports and drives describe (each row a small dataclass of the kind's module), multipliers from `first`;
+  supports and drives describe (each row a small dataclass of the kind's module, whose class attribute
+  ``constraint_kind`` names the kind), multipliers from `first`;
 - ``values(q, t)``: C(q, t), unscaled; ``time_rates(q, t)``: C_t;
 - ``accelerations(q, v, t)``: gamma, the right-hand side of C_q a = gamma, or None where the system
   is to differentiate C_q v along v itself;

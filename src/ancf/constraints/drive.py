@@ -136,7 +136,7 @@ def _drive_row(c, i, q, t):
     return value - c.reference[i] - motion, c.T[i, row, 0], c.T[i, row, 1], -rate
 
 
-DriveRow.kind = Drive  # the kind whose arrays these rows become
+DriveRow.constraint_kind = Drive  # the kind whose arrays these rows become
 
 
 @constraint_work.register(Drive)

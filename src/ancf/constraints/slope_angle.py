@@ -91,7 +91,7 @@ class SlopeAngle(NamedTuple):
         return -np.atleast_2d(lam)[:, self.index] * lengths
 
 
-SlopeAngleRow.kind = SlopeAngle  # the kind whose arrays these rows become
+SlopeAngleRow.constraint_kind = SlopeAngle  # the kind whose arrays these rows become
 
 
 @constraint_work.register(SlopeAngle)

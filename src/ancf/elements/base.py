@@ -1,9 +1,10 @@
 """What an element type declares, and the compiled entry points through which assembly calls its kernels.
 
 An element type is a declaration (`ElementType`: its node type, which owns the nodal coordinate
-blocks and the dimension, the nodes per element, the member properties it needs, its quadrature options) plus kernels that work on a batch of up
-to CHUNK elements at once. Assembly, joints, post-processing and output read the declaration;
-none of them knows how many coordinates an element has.
+blocks and the dimension, the nodes per element, the member properties it needs, its quadrature
+options) plus kernels that work on a batch of up to CHUNK elements at once. Assembly, joints,
+post-processing and output read the declaration; none of them knows how many coordinates an
+element has.
 
 The batch work array of every element type has ``batch_rows`` rows of CHUNK values, one value
 per element of the batch: rows ``[0, c)`` hold the element coordinates E, ``[c, 2c)`` their

@@ -777,7 +777,7 @@ def read_model(path) -> Model:
     model.allow("name", "description", "integration", "joint_method")
     name = model.get("name", _line, path.stem)
     description = model.get("description", _text, "")
-    integration = model.get("integration", _one_of(*ELEMENT_TYPES["beam"].integrations), "lobatto")
+    integration = model.get("integration", _one_of(*ELEMENT_TYPES[("beam", 2)].integrations), "lobatto")
     joint_method = model.get("joint_method", _string, Structure.joint_method)
     structure = _fill(_wrapped(model, "joint_method", Structure, joint_method=joint_method), root)
     _check_size(root.tables("members"), structure)
