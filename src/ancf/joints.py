@@ -26,6 +26,7 @@ import numpy as np
 
 from ancf.elements.nodes import Block, NodeType
 from ancf.errors import ModelError
+from ancf.mapping import block_values
 from ancf.mesh import MemberEnd, Mesh
 from ancf.model import JOINT_METHODS
 
@@ -63,9 +64,7 @@ class CoordinateMap:
         """The values (..., k, width) of blocks (k,) at reduced values x (..., n), zero-padded past a
         block's size (rates: velocities or accelerations, no offset)."""
         blocks = np.asarray(blocks, dtype=np.int64)
-        dofs = self.dofs[blocks]
-        values = np.einsum("bij,...bj->...bi", self.T[blocks], np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0))
-        return values if rates else values + self.offset[blocks]
+        return block_values(self.dofs[blocks], self.T[blocks], self.offset[blocks], x, rates)
 
     def node_values(self, x: np.ndarray, node: int, rates: bool = False) -> np.ndarray:
         """The coordinates of one mesh node at reduced values x (rates: no offset)."""

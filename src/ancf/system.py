@@ -24,7 +24,7 @@ from ancf.assembly import (
     with_positions,
 )
 from ancf.constraints import constraint_terms, constraint_work
-from ancf.constraints.drive import Drive
+from ancf.constraints.drive import DriveConstraint
 from ancf.constraints.slope_angle import SlopeAngle
 from ancf.drives import drive_rows
 from ancf.elements import ELEMENT_TYPES
@@ -164,9 +164,9 @@ class System:
         return found[0] if found else kind.from_rows([], self.cmap, self.m)
 
     @property
-    def drives(self) -> Drive:
+    def drives(self) -> DriveConstraint:
         """The drives' rows."""
-        return self.constraint_kind(Drive)
+        return self.constraint_kind(DriveConstraint)
 
     @property
     def drive_rows(self) -> list[np.ndarray]:

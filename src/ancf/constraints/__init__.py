@@ -58,10 +58,3 @@ def with_positions(kind, positions, n: int):
             np.broadcast_to(kind.dofs[:, :, None], (m, w, w)), np.broadcast_to(kind.dofs[:, None, :], (m, w, w))
         )
     return kind._replace(jac_pos=jac_pos, hess_pos=hess_pos)
-
-
-def block_values(dofs: np.ndarray, T: np.ndarray, offset: np.ndarray, x: np.ndarray, rates: bool = False) -> np.ndarray:
-    """Values (..., m, s) of blocks ``T @ x[dofs] + offset`` (T (m, s, w), dofs (m, w), -1: none) at
-    reduced values x (..., n); rates: velocities or accelerations, no offset."""
-    values = np.where(dofs >= 0, x[..., np.maximum(dofs, 0)], 0.0)
-    return np.einsum("iab,...ib->...ia", T, values) + (0.0 if rates else offset)

@@ -6,7 +6,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import block_values, constraint_terms, constraint_work
+from ancf.constraints import constraint_terms, constraint_work
+from ancf.mapping import block_values, planar_block
 from ancf.time_functions import TimeFunction, TimeFunctions, evaluate_function, time_functions
 
 X, Y, ANGLE = range(3)  # what a drive row prescribes
@@ -25,7 +26,7 @@ class DriveRow:
     label: str
 
 
-class Drive(NamedTuple):
+class DriveConstraint(NamedTuple):
     """Prescribed motion of a node: C = r_x - (x0 + g(t)), r_y - (y0 + g(t)), or, for its slope's
     angle, C = r'_x sin(phi) - r'_y cos(phi) with phi = theta0 + g(t) (the slope points along phi).
 
@@ -45,7 +46,7 @@ class Drive(NamedTuple):
     hess_pos: np.ndarray  # (m, 0, 0): linear in q
 
     @classmethod
-    def from_rows(cls, rows: list[DriveRow], cmap, first: int) -> "Drive":
+    def from_rows(cls, rows: list[DriveRow], cmap, first: int) -> "DriveConstraint":
         """The drive rows, multipliers from `first`, with no matrix positions yet."""
         m = len(rows)
         functions: list[TimeFunction] = []
@@ -116,12 +117,7 @@ def _drive_row(c, i, q, t):
     motion, rate = 0.0, 0.0
     if c.function[i] >= 0:
         motion, rate, _ = evaluate_function(c.functions, c.function[i], t)
-    r0, r1 = c.offset[i, 0], c.offset[i, 1]
-    for a in range(2):
-        d = c.dofs[i, a]
-        if d >= 0:
-            r0 += c.T[i, 0, a] * q[d]
-            r1 += c.T[i, 1, a] * q[d]
+    r0, r1 = planar_block(c.dofs[i], c.T[i], c.offset[i], q)
     if c.kind[i] == ANGLE:
         phi = c.reference[i] + motion
         sn, cs = np.sin(phi), np.cos(phi)
@@ -136,10 +132,10 @@ def _drive_row(c, i, q, t):
     return value - c.reference[i] - motion, c.T[i, row, 0], c.T[i, row, 1], -rate
 
 
-DriveRow.constraint_kind = Drive  # the kind whose arrays these rows become
+DriveRow.constraint_kind = DriveConstraint  # the kind whose arrays these rows become
 
 
-@constraint_work.register(Drive)
+@constraint_work.register(DriveConstraint)
 def _drive_work(constraints, q0, q1, t0, t1, lam0, lam1):
     """The drive's work over a step (constraint_work)."""
     middle = 0.5 * (q0 + q1)
@@ -151,7 +147,7 @@ def _drive_work(constraints, q0, q1, t0, t1, lam0, lam1):
     return work
 
 
-@constraint_terms.register(Drive)
+@constraint_terms.register(DriveConstraint)
 def _drive_terms(constraints, q, t, lam, scale, R, data, with_tangent):
     """The drive rows' terms (constraint_terms); linear in q, so no C_qq."""
     c = constraints

@@ -5,8 +5,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ancf.constraints import block_values, constraint_terms, constraint_work
+from ancf.constraints import constraint_terms, constraint_work
 from ancf.geometry import angle_between
+from ancf.mapping import block_values, planar_block
 
 
 @dataclass(frozen=True)
@@ -94,6 +95,9 @@ class SlopeAngle(NamedTuple):
 SlopeAngleRow.constraint_kind = SlopeAngle  # the kind whose arrays these rows become
 
 
+_NO_OFFSET = np.zeros(2)  # (slopes are linear in q)
+
+
 @constraint_work.register(SlopeAngle)
 def _slope_angle_work(constraints, q0, q1, t0, t1, lam0, lam1):
     """Fixed in time: no work."""
@@ -107,15 +111,8 @@ def _slope_angle_terms(constraints, q, t, lam, scale, R, data, with_tangent):
     n = q.shape[0]
     g = np.empty(4)
     for i in range(c.index.shape[0]):
-        rj0 = rj1 = rk0 = rk1 = 0.0
-        for a in range(2):
-            dj, dk = c.dofs[i, a], c.dofs[i, 2 + a]
-            if dj >= 0:
-                rj0 += c.T[i, 0, 0, a] * q[dj]
-                rj1 += c.T[i, 0, 1, a] * q[dj]
-            if dk >= 0:
-                rk0 += c.T[i, 1, 0, a] * q[dk]
-                rk1 += c.T[i, 1, 1, a] * q[dk]
+        rj0, rj1 = planar_block(c.dofs[i, :2], c.T[i, 0], _NO_OFFSET, q)
+        rk0, rk1 = planar_block(c.dofs[i, 2:], c.T[i, 1], _NO_OFFSET, q)
         cs, sn = c.cos_theta[i], c.sin_theta[i]
         w0 = cs * rj0 - sn * rj1  # w = A r'_j
         w1 = sn * rj0 + cs * rj1

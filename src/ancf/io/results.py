@@ -192,7 +192,7 @@ class Results:
 def drive_reactions(system: System, q: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each drive's reaction force (k, drives, 2) and moment (k, drives) on the structure at states q
     (k, n) with multipliers lam (k, m): the reactions of its x and y rows, and the sum of those of its
-    slope-angle rows (Drive.reactions)."""
+    slope-angle rows (DriveConstraint.reactions)."""
     d, k = system.drives, q.shape[0]
     force, moment = np.zeros((k, len(system.drive_rows), 2)), np.zeros((k, len(system.drive_rows)))
     first = d.index[0] if len(d.index) else 0

@@ -9,9 +9,9 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 
 from ancf.loads import load_scale, load_terms, load_work
+from ancf.mapping import planar_block
 from ancf.time_functions import TimeFunctions, evaluate_function
 
 
@@ -59,23 +59,12 @@ class PlanarMoments(NamedTuple):
         return self._replace(pos=np.ascontiguousarray(positions(d[:, :, None], d[:, None, :])))
 
 
-@njit(cache=True)
-def _slope(loads, j, q):
-    d, T, o = loads.dofs[j], loads.T[j], loads.offset[j]
-    x, y = o[0], o[1]
-    for a in range(2):
-        if d[a] >= 0:
-            x += T[0, a] * q[d[a]]
-            y += T[1, a] * q[d[a]]
-    return x, y
-
-
 @load_terms.register(PlanarMoments)
 def _moment_terms(loads, q, t, load_factor, R, data, with_matrix):
     """R -= load_factor M dtheta/dq; with_matrix, data -= M d2theta/dq2 (load_terms)."""
     for j in range(loads.value.shape[0]):
         M = load_factor * loads.value[j] * evaluate_function(loads.functions, loads.function[j], t)[0]
-        x, y = _slope(loads, j, q)
+        x, y = planar_block(loads.dofs[j], loads.T[j], loads.offset[j], q)
         s = x * x + y * y
         gx, gy = -y / s, x / s  # d theta / d r'
         d, T = loads.dofs[j], loads.T[j]
@@ -110,7 +99,7 @@ def _moment_work(loads, q0, q1, t0, t1, work):
             * loads.value[j]
             * (evaluate_function(loads.functions, f, t0)[0] + evaluate_function(loads.functions, f, t1)[0])
         )
-        x0, y0 = _slope(loads, j, q0)
-        x1, y1 = _slope(loads, j, q1)
+        x0, y0 = planar_block(loads.dofs[j], loads.T[j], loads.offset[j], q0)
+        x1, y1 = planar_block(loads.dofs[j], loads.T[j], loads.offset[j], q1)
         work += M * np.arctan2(x0 * y1 - y0 * x1, x0 * x1 + y0 * y1)
     return work
