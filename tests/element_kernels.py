@@ -16,9 +16,12 @@ def properties(k: int, **values) -> dict:
     return out
 
 
-def straight(t: ElementType, L: float, direction=(1.0, 0.0), start=(0.0, 0.0)) -> np.ndarray:
-    """Element coordinates of a straight element of length L from `start` along the unit `direction`."""
-    direction, start = np.asarray(direction, dtype=float), np.asarray(start, dtype=float)
+def straight(t: ElementType, L: float, direction=None, start=None) -> np.ndarray:
+    """Element coordinates of a straight element of length L from `start` (None: the origin) along
+    the unit `direction` (None: +x)."""
+    d = t.dimension
+    direction = np.eye(d)[0] if direction is None else np.asarray(direction, dtype=float)
+    start = np.zeros(d) if start is None else np.asarray(start, dtype=float)
     values = []
     for node in range(t.nodes):
         xi = node / (t.nodes - 1)

@@ -9,7 +9,7 @@ import pytest
 from element_kernels import energies, forces, mass_matrix, properties, scales, straight
 
 from ancf.elements import ELEMENT_TYPES
-from ancf.geometry import rotation
+from ancf.geometry import rotation, rotation_about
 
 L = 0.3
 TYPES = {t.name: t for t in ELEMENT_TYPES.values()}
@@ -85,8 +85,10 @@ def test_a_batch_of_elements_gives_each_its_own_force_and_tangent(kind, integrat
 @pytest.mark.parametrize("angle", [0.3, 1.7, -2.9, np.pi])
 def test_rigid_motion_gives_no_strain_and_no_force(kind, integration, angle):
     t = TYPES[kind]
-    direction = rotation(angle) @ [1.0, 0.0]
-    e = straight(t, L, direction, start=(3.1, -7.2))
+    turn = rotation(angle) if t.dimension == 2 else rotation_about((0.3, -1.0, 2.0), angle)
+    direction = turn @ np.eye(t.dimension)[0]
+    start = np.array([3.1, -7.2, 0.4][: t.dimension])
+    e = straight(t, L, direction, start=start)
     f, _ = forces(t, e, L, integration, with_tangent=False)
     f_unit, _ = forces(t, deformed(t, 1, size=0.5), L, integration, with_tangent=False)  # a unit deformation
     assert np.abs(f).max() < 1e-10 * np.abs(f_unit).max()
@@ -94,7 +96,7 @@ def test_rigid_motion_gives_no_strain_and_no_force(kind, integration, angle):
     v = t.section_values(np.repeat(e[None], 7, axis=0), np.full(7, L), xi)
     assert np.abs(v.strain).max() < 1e-14 and np.abs(v.curvature).max() < 1e-12
     assert np.allclose(v.tangent, direction, atol=1e-14)
-    assert np.allclose(v.position, np.array([3.1, -7.2]) + np.outer(xi * L, direction), atol=1e-14)
+    assert np.allclose(v.position, start + np.outer(xi * L, direction), atol=1e-14)
 
 
 @pytest.mark.parametrize("kind,integration", CASES)
@@ -115,7 +117,7 @@ def test_inertia_and_kinetic_energy_match_the_mass_matrix(kind, integration, lum
     assert kinetic == pytest.approx(sum(0.5 * v @ M @ v for v in rates), rel=1e-13)
     assert np.all(np.linalg.eigvalsh(M) > 0) or lumped  # the lumped mass of a beam would not be
     translation = np.concatenate(
-        [[1.0, 0.0] if b.is_position else [0.0, 0.0] for _ in range(t.nodes) for b in t.blocks]
+        [np.eye(b.size)[0] if b.is_position else np.zeros(b.size) for _ in range(t.nodes) for b in t.blocks]
     )
     assert translation @ M @ translation == pytest.approx(5.0 * L, rel=1e-13)
 
@@ -123,7 +125,7 @@ def test_inertia_and_kinetic_energy_match_the_mass_matrix(kind, integration, lum
 @pytest.mark.parametrize("kind", TYPES)
 def test_load_vector_sums_to_the_total_force(kind):
     t = TYPES[kind]
-    w = np.array([0.7, -9.81])
+    w = np.array([0.7, -9.81, 2.3][: t.dimension])
     f = t.load_vectors(t.parameters(np.array([L]), properties(1), (t.integrations or ("",))[0]), w[None])[0]
     positions = sum(f[t.block_slice(node, t.node_type.position)] for node in range(t.nodes))
     assert np.allclose(positions, w * L, rtol=1e-14)

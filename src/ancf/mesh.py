@@ -1,8 +1,8 @@
 """Members to elements and nodes: every member gets its own chain of nodes, its ends included.
 
-Elements are numbered member by member; the elements of each element type form a group, in the
-order of ancf.elements.ELEMENT_TYPES (an empty group for a type the structure does not use), so
-that compiled code sees the same groups for every structure.
+Elements are numbered member by member; the elements of each element type of the structure's
+dimension form a group, in the order of ancf.elements.ELEMENT_TYPES (an empty group for a type the
+structure does not use), so that compiled code sees the same groups for every structure.
 """
 
 import warnings
@@ -211,7 +211,7 @@ def build_mesh(structure: Structure) -> Mesh:
     _check_scales(structure)
     tol = _tolerance(structure)
     _check_overlaps(structure, tol)
-    types = list(ELEMENT_TYPES.values())
+    types = list(dict.fromkeys(t for (_, d), t in ELEMENT_TYPES.items() if d == structure.dimension))
     per_node = np.array([m.element_type.nodes - 1 for m in members])  # nodes added per element
     elements = np.array([m.elements for m in members])
     nodes = elements * per_node + 1

@@ -4,9 +4,10 @@ a member names ("beam", "bar") and the dimension of the structure."""
 from ancf.elements.bar2d import BAR2D
 from ancf.elements.base import ElementType
 from ancf.elements.cable2d import CABLE2D
+from ancf.elements.cable3d import CABLE3D
 from ancf.errors import ModelError
 
-ELEMENT_TYPES: dict[tuple[str, int], ElementType] = {("beam", 2): CABLE2D, ("bar", 2): BAR2D}
+ELEMENT_TYPES: dict[tuple[str, int], ElementType] = {("beam", 2): CABLE2D, ("bar", 2): BAR2D, ("beam", 3): CABLE3D}
 MEMBER_KINDS = tuple(dict.fromkeys(kind for kind, _ in ELEMENT_TYPES))
 
 

@@ -127,16 +127,26 @@ def _columns(frames: np.ndarray, count: int) -> np.ndarray:
     return np.ascontiguousarray(np.swapaxes(frames[:, :, :count], 1, 2)).reshape(frames.shape[0], -1)
 
 
-POSITION = Block("r", 2, "position")
-
-POINT_2D = NodeType("point (planar)", 2, (POSITION,))
+POINT_2D = NodeType("point (planar)", 2, (Block("r", 2, "position"),))
 """A planar point: a bar's node."""
 
 POINT_SLOPE_2D = NodeType(
     "point and slope (planar)",
     2,
-    (POSITION, Block("r_s", 2, "slope", vectors=1)),
+    (Block("r", 2, "position"), Block("r_s", 2, "slope", vectors=1)),
     rigid_joint=SlopeAngle,
     moments=PlanarMoments,
 )
 """A planar point with its slope r' = dr/ds: a node of the planar gradient-deficient beam."""
+
+POINT_3D = NodeType("point (in space)", 3, (Block("r", 3, "position"),))
+"""A point in space: a bar's node."""
+
+POINT_SLOPE_3D = NodeType("point and slope (in space)", 3, (Block("r", 3, "position"), Block("r_s", 3, "slope", 1)))
+"""A point in space with its slope r' = dr/ds: a node of the gradient-deficient beam in space (the cable)."""
+
+POINT_GRADIENTS_3D = NodeType(
+    "point and gradients (in space)", 3, (Block("r", 3, "position"), Block("r_xyz", 9, "gradients", vectors=3))
+)
+"""A point in space with the gradient matrix [r_x r_y r_z] of the position field, one block of three
+vectors: a node of a fully parameterized beam, whose section turns and deforms with the node."""
