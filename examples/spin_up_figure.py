@@ -28,7 +28,7 @@ def main():
     import matplotlib.pyplot as plt
 
     model = read_model(HERE / "spin_up.toml")
-    results = model.analysis.solve(model.system)
+    results = model.solve()
     drive = model.structure.drives[0]
     theta = drive.angle(results.t)[0]
     tip = results.node_coordinates("beam")[:, -1, :2]

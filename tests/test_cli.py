@@ -554,6 +554,7 @@ def test_compiling_is_announced_once_and_timed_apart_from_the_analysis(tmp_path)
 COVERAGE = (
     SPECIALIZATIONS
     + """
+from dataclasses import replace
 from ancf.compile_cache import warm_up_for
 from ancf.io import read_model
 
@@ -562,11 +563,11 @@ s, a = model.system, model.analysis
 assert warm_up_for(s, a)
 before = specializations()
 if a.kind == "dynamic":
-    a = a.until(3 * a.step)
+    model = replace(model, analysis=a.until(3 * a.step))
     for progress in (None, lambda t: None):  # `ancf run` shows progress in a terminal, not in a pipe
-        a.solve(s, progress=progress)
+        model.solve(progress=progress)
 else:
-    a.solve(s)
+    model.solve()
 print("specialized during the analysis:", {k: n for k, n in specializations().items() if n != before.get(k, 0)})
 """
 )

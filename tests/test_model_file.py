@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 import ancf
-from ancf.io import DynamicAnalysis, StaticAnalysis, read_model
+from ancf.analysis import DynamicAnalysis, StaticAnalysis
+from ancf.io import read_model
 
 DOCS = Path(__file__).resolve().parents[1] / "docs" / "model-file.md"
 
@@ -252,7 +253,7 @@ def test_a_static_analysis_at_a_time_takes_the_amplitudes_and_drives_of_that_tim
     text = TIMED[: TIMED.index("[analysis]")] + '[analysis]\ntype = "static"\ntime = 0.25\n'
     model = read_model(write(tmp_path, text))
     assert model.analysis.time == 0.25 and model.analysis.settings()["time"] == 0.25
-    results = model.analysis.solve(model.system)
+    results = model.solve()
     assert results.amplitudes["loads.moment[0]"][0] == pytest.approx(0.5)  # the table, halfway to 1 at 0.5
     assert results.amplitudes["loads.gravity"][0] == pytest.approx(0.5)  # the ramp to 0.5 s
     x_drive = model.structure.drives[0].x(0.25)[0]

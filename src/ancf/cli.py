@@ -265,13 +265,12 @@ def _solve(model, quiet: bool, watch, out: Path, resume: bool = False, checkpoin
         return results
 
     if analysis.kind != "dynamic":
-        return timed(analysis.solve(system)), None
+        return timed(model.solve()), None
     shown = not quiet and sys.stderr.isatty()
     saved = checkpoint_path(out)
     try:
         with _ctrl_c_as_keyboard_interrupt():
-            results = analysis.solve(
-                system,
+            results = model.solve(
                 progress=_progress(analysis.t_end) if shown else None,
                 checkpoint=lambda state: save_checkpoint(saved, model.source, state),
                 checkpoint_seconds=checkpoint_every,

@@ -15,16 +15,17 @@ import tomllib
 import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import ClassVar
 
+from ancf.analysis import DynamicAnalysis, ModalAnalysis, StaticAnalysis
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
 from ancf.initial import rigid_velocity
+from ancf.io.results import Results
 from ancf.mesh import GeometryWarning, build_mesh
 from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
-from ancf.solvers.generalized_alpha import GeneralizedAlpha, solve_dynamic
+from ancf.solvers.generalized_alpha import GeneralizedAlpha
 from ancf.solvers.newton import Newton
-from ancf.solvers.static import STATIC_NEWTON, solve_static
+from ancf.solvers.static import STATIC_NEWTON
 from ancf.system import System
 from ancf.time_functions import TimeFunction
 
@@ -52,132 +53,6 @@ SAME_INSTANT = 1e-9  # output instants closer than this times the step are one (
 
 
 @dataclass(frozen=True)
-class StaticAnalysis:
-    """Statics by Newton's method, the loads applied in `load_steps` equal increments, at `time` (of
-    the load amplitudes and the drives' motion)."""
-
-    load_steps: int = 10
-    newton: Newton = STATIC_NEWTON
-    time: float = 0.0
-
-    kind: ClassVar[str] = "static"
-
-    def settings(self) -> dict:
-        """The settings under their model-file keys."""
-        return {
-            "type": self.kind,
-            "load_steps": self.load_steps,
-            "newton_rtol": self.newton.rtol,
-            "newton_xtol": self.newton.xtol,
-            "max_iterations": self.newton.max_iterations,
-            "time": self.time,
-        }
-
-    def equilibrium(self, system: System):
-        """The StaticSolution."""
-        return solve_static(system, load_steps=self.load_steps, newton=self.newton, time=self.time)
-
-    def solve(self, system: System):
-        """The equilibrium, as Results (their wall time left for the caller to set)."""
-        from ancf.io.results import Results
-
-        return Results.from_static(self.equilibrium(system))
-
-
-@dataclass(frozen=True)
-class DynamicAnalysis:
-    """Generalized-alpha from rest to t_end; output_times None records every step (and t = 0)."""
-
-    t_end: float
-    step: float
-    integrator: GeneralizedAlpha
-    newton: Newton
-    output_times: tuple[float, ...] | None
-    start: str = "rest"  # or "static": from the static equilibrium under the loads
-    velocity: tuple[float, float] = (0.0, 0.0)  # initial rigid motion: translation [m/s] ...
-    angular_velocity: float = 0.0  # ... and rotation [rad/s] about the point `about`
-    about: tuple[float, float] = (0.0, 0.0)
-
-    kind: ClassVar[str] = "dynamic"
-    STARTS: ClassVar[tuple[str, ...]] = ("rest", "static")
-
-    def settings(self) -> dict:
-        """The settings under their model-file keys (output_times None: every step)."""
-        return {
-            "type": self.kind,
-            "t_end": self.t_end,
-            "step": self.step,
-            "rho_inf": self.integrator.rho_inf,
-            "newton_rtol": self.newton.rtol,
-            "newton_xtol": self.newton.xtol,
-            "max_iterations": self.newton.max_iterations,
-            "output_times": None if self.output_times is None else list(self.output_times),
-            "start": self.start,
-            "velocity": list(self.velocity),
-            "angular_velocity": self.angular_velocity,
-            "about": list(self.about),
-        }
-
-    def initial(self, system: System):
-        """(q, v) at t = 0, or None for rest in the undeformed state."""
-        moving = self.velocity != (0.0, 0.0) or self.angular_velocity != 0.0
-        if self.start == "rest" and not moving:
-            return None
-        q = solve_static(system).q if self.start == "static" else system.q0
-        return q, rigid_velocity(system, self.velocity, self.angular_velocity, self.about, q=q)
-
-    def solve(self, system: System, progress=None, checkpoint=None, checkpoint_seconds=60.0, resume=None):
-        """The motion at the output instants, as Results; the steps are counted, not recorded (memory
-        does not grow with them). SolverError and Interrupted keep the output reached in err.trajectory."""
-        from ancf.io.results import Results
-
-        trajectory = solve_dynamic(
-            system, self.t_end, self.step, integrator=self.integrator, newton=self.newton,
-            output_times=self.output_times, progress=progress, step_history=False, checkpoint=checkpoint,
-            checkpoint_seconds=checkpoint_seconds, resume=resume, initial=self.initial(system),
-        )  # fmt: skip
-        return Results.from_trajectory(trajectory)
-
-    def until(self, t_end: float) -> "DynamicAnalysis":
-        """The same analysis stopped at t_end: later output instants are dropped and t_end is added."""
-        times = self.output_times
-        if times is not None:
-            times = tuple(t for t in times if t < t_end * (1 - 1e-12)) + (t_end,)
-        return replace(self, t_end=t_end, output_times=times)
-
-
-@dataclass(frozen=True)
-class ModalAnalysis:
-    """The `modes` lowest linear modes (None: 10, or all if the structure has fewer) about the
-    undeformed reference state (about "reference") or about the static equilibrium under the
-    model's loads (about "static", reached by `static`)."""
-
-    modes: int | None = None
-    about: str = "reference"
-    static: StaticAnalysis = StaticAnalysis()
-
-    kind: ClassVar[str] = "modal"
-    ABOUT: ClassVar[tuple[str, ...]] = ("reference", "static")
-
-    def settings(self) -> dict:
-        """The settings under their model-file keys (the static ones only about an equilibrium)."""
-        settings = {"type": self.kind, "modes": self.modes, "about": self.about}
-        if self.about == "static":
-            settings.update({k: v for k, v in self.static.settings().items() if k != "type"})
-        return settings
-
-    def solve(self, system: System):
-        """The modes with the state they are about, as Results."""
-        from ancf.io.results import Results
-        from ancf.solvers.modal import linear_modes
-
-        about = None
-        if self.about == "static":
-            about = self.static.equilibrium(system)
-        return Results.from_modes(linear_modes(system, self.modes, about=about), system)
-
-
-@dataclass(frozen=True)
 class Model:
     """A model file read and checked: the structure, its System and the analysis to run."""
 
@@ -188,6 +63,14 @@ class Model:
     structure: Structure
     system: System
     analysis: StaticAnalysis | DynamicAnalysis | ModalAnalysis
+
+    def solve(self, **dynamic) -> Results:
+        """Run the analysis on the system: its Results (their wall time left for the caller to set). A
+        dynamic analysis takes solve_dynamic's progress, checkpoint, checkpoint_seconds and resume."""
+        solution = self.analysis.solve(self.system, **dynamic)
+        if self.analysis.kind == "modal":
+            return Results.from_modes(solution, self.system)
+        return Results.from_static(solution) if self.analysis.kind == "static" else Results.from_trajectory(solution)
 
 
 class _Table:

@@ -115,7 +115,7 @@ def _solve(model):
     with CompileWatch() as watch:
         _warm_up_once(model)
         compiled, start = watch.seconds, time.perf_counter()
-        results = model.analysis.solve(model.system)
+        results = model.solve()
         results.statistics["wall_time_s"] = time.perf_counter() - start - watch.compiled_since(compiled)
     results.statistics["compile_time_s"] = watch.seconds
     return results
