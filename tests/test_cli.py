@@ -18,6 +18,7 @@ from specializations import SPECIALIZATIONS
 import ancf
 from ancf import cli, compile_cache
 from ancf.io import read_model
+from ancf.warm_up import COMMON
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
@@ -512,27 +513,25 @@ COMPILING_RUN = """
 import sys
 import numpy as np
 from numba import njit
-import ancf.compile_cache
-import ancf.solvers.static
+import ancf.analysis
+import ancf.warm_up
 from ancf import cli
 
 @njit  # not cached: compiled in this process, once for each signature
 def fresh(a, b):
     return np.linalg.solve(a, b)
 
-warm_up, solve_static, calls = ancf.compile_cache.warm_up, ancf.solvers.static.solve_static, []
+warm_up, solve_static = ancf.warm_up.warm_up, ancf.analysis.solve_static
 
 def warm_up_compiling(*args, **kwargs):
     fresh(np.eye(2), np.ones(2))
     return warm_up(*args, **kwargs)
 
-def solve_static_compiling(*args, **kwargs):
-    calls.append(args)
-    if len(calls) == 2:  # the analysis, after the warm-up's: what a warm-up missed is compiled there
-        fresh(np.eye(2, dtype=np.complex128), np.ones(2, dtype=np.complex128))
+def solve_static_compiling(*args, **kwargs):  # the analysis's: what a warm-up missed is compiled there
+    fresh(np.eye(2, dtype=np.complex128), np.ones(2, dtype=np.complex128))
     return solve_static(*args, **kwargs)
 
-ancf.compile_cache.warm_up, ancf.solvers.static.solve_static = warm_up_compiling, solve_static_compiling
+ancf.warm_up.warm_up, ancf.analysis.solve_static = warm_up_compiling, solve_static_compiling
 sys.exit(cli.main(sys.argv[1:]))
 """
 
@@ -555,7 +554,7 @@ COVERAGE = (
     SPECIALIZATIONS
     + """
 from dataclasses import replace
-from ancf.compile_cache import warm_up_for
+from ancf.warm_up import warm_up_for
 from ancf.io import read_model
 
 model = read_model(sys.argv[1])
@@ -582,7 +581,7 @@ def test_the_warm_up_of_a_run_has_every_kernel_its_analysis_calls(example):
     assert proc.stdout.splitlines()[-1] == "specialized during the analysis: {}"
 
 
-@pytest.mark.parametrize("description, structure, kind", compile_cache.COMMON, ids=[c[0] for c in compile_cache.COMMON])
+@pytest.mark.parametrize("description, structure, kind", COMMON, ids=[c[0] for c in COMMON])
 def test_the_warm_up_structures_are_what_they_say(description, structure, kind):
     s = structure()
     system = ancf.System(s)
@@ -597,7 +596,7 @@ def test_the_warm_up_structures_are_what_they_say(description, structure, kind):
 def test_ancf_warm_up_compiles_and_then_finds_the_kernels_cached():
     first = ancf_cli("warm-up")
     assert first.returncode == 0, first.stderr
-    for description, _, _ in compile_cache.COMMON:
+    for description, _, _ in COMMON:
         assert f"  {description}: " in first.stdout
     last = first.stdout.splitlines()[-1]
     assert last.startswith(("ancf warm-up: compiled the kernels in ", "ancf warm-up: the kernels were cached already"))

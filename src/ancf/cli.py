@@ -250,11 +250,11 @@ def _solve(model, quiet: bool, watch, out: Path, resume: bool = False, checkpoin
     that stopped early (the Results up to then or None, Stopped saying why).
 
     The kernels are compiled (or loaded from the cache) first, by a warm-up on the same structure
-    (ancf.compile_cache.warm_up_for), so that the time of the analysis leaves compiling out; what
+    (ancf.warm_up.warm_up_for), so that the time of the analysis leaves compiling out; what
     Numba still compiles during the analysis is taken off its time too."""
-    from ancf.compile_cache import warm_up_for
     from ancf.io.checkpoint import checkpoint_path, load_checkpoint, save_checkpoint
     from ancf.io.results import Results
+    from ancf.warm_up import warm_up_for
 
     system, analysis = model.system, model.analysis
     warm_up_for(system, analysis)
@@ -459,7 +459,8 @@ def _run(args, watch) -> int:
 
 def warm_up_command(args) -> int:
     """`ancf warm-up`: compile the kernels of the common kinds of model into Numba's cache."""
-    from ancf.compile_cache import CompileWatch, warm_up_common
+    from ancf.compile_cache import CompileWatch
+    from ancf.warm_up import warm_up_common
 
     def report(description, seconds):
         if not args.quiet:

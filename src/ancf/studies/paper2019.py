@@ -24,12 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf.compile_cache import CompileWatch, warm_up
+from ancf.compile_cache import CompileWatch
 from ancf.errors import SolverError
 from ancf.post import along_member, joint_sides, member_values, sample_points
 from ancf.solvers.generalized_alpha import solve_dynamic
 from ancf.studies.benchmarks import FOLDED, STEPPED, folded_beam, stepped_beam
 from ancf.system import System
+from ancf.warm_up import warm_up
 
 HEIGHTS = (0.004, 0.002, 0.001)
 STRAIGHT_ELEMENTS = (4, 8, 32)

@@ -89,7 +89,7 @@ def _read_model_text(task: Task, directory: Path):
 def _warm_up_once(model) -> None:
     """Compile (or load from Numba's cache) the kernels of this kind of model, once per worker
     process: later runs of the same kind find them in memory."""
-    from ancf.compile_cache import warm_up_for
+    from ancf.warm_up import warm_up_for
 
     system, analysis = model.system, model.analysis
     if analysis.kind == "modal" and analysis.about == "reference":
