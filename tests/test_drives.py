@@ -217,7 +217,7 @@ def test_the_drives_time_derivatives_match_finite_differences_along_a_motion():
     along q(t) = q + v s + a s^2 / 2, for position and angle rows moving in time."""
     from ancf import constraints as cons
     from ancf.initial import constraint_acceleration, constraint_velocity
-    from ancf.solvers.modal import tangent_and_constraints
+    from ancf.linearization import tangent_and_constraints
 
     s = ancf.Structure()
     s.add_member("beam", (0, 0), (1, 0), elements=2, width=0.01, height=0.01, E=2e11, density=7800)

@@ -62,7 +62,8 @@ def test_a_rigid_rotation_turns_at_its_rate(method):
 def test_the_start_keeps_the_constraints_to_second_order():
     """From a moving start (q, v) with C_q v = 0, the accelerations a of the start make
     C(q + v t + a t^2 / 2) = O(t^3): the term -(C_q v)_q v is in them (it is not zero here)."""
-    from ancf.solvers.modal import null_space_basis, tangent_and_constraints
+    from ancf.linearization import tangent_and_constraints
+    from ancf.solvers.modal import null_space_basis
 
     s = ancf.Structure(joint_method="constraint")
     kw = dict(width=0.02, height=0.02, E=2e7, density=RHO)

@@ -9,7 +9,8 @@ from scipy.optimize import brentq
 
 import ancf
 from ancf import constraints
-from ancf.solvers.modal import null_space_basis, tangent_and_constraints
+from ancf.linearization import tangent_and_constraints
+from ancf.solvers.modal import null_space_basis
 from ancf.studies.benchmarks import grid_frame
 
 LENGTH, WIDTH, HEIGHT, E, RHO = 1.0, 0.01, 0.01, 2.0e11, 7800.0

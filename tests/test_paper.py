@@ -8,6 +8,7 @@ import time
 import pytest
 from specializations import SPECIALIZATIONS
 
+from ancf import cli
 from ancf.studies import paper2019
 
 EXPECTED_FIRST = "problem,method,integration,recovery,H2,elements_per_member,t,strain_left,strain_right,ratio".split(
@@ -116,7 +117,7 @@ def test_failed_build_keeps_earlier_output(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["results"]
 
 
-def test_main_parses_arguments(monkeypatch, tmp_path):
+def test_ancf_paper_parses_its_arguments(monkeypatch, tmp_path):
     seen = {}
 
     def fake(out_dir, quick=False, progress=True, workers=2, scheduler=None):
@@ -124,13 +125,12 @@ def test_main_parses_arguments(monkeypatch, tmp_path):
         return paper2019.PaperRun(out_dir, [], {}, [], 0.0, 0.0, 0.0)
 
     monkeypatch.setattr(paper2019, "run_paper", fake)
-    assert paper2019.main(["--out", str(tmp_path / "x"), "--quick", "--workers", "1"]) == 0
+    assert cli.main(["paper", "--out", str(tmp_path / "x"), "--quick", "--workers", "1"]) == 0
     assert seen == dict(out=str(tmp_path / "x"), quick=True, progress=True, workers=1)
-    # the module's command is `ancf paper`: the same flags
-    assert paper2019.main(["--out", str(tmp_path / "y"), "-q"]) == 0
+    assert cli.main(["paper", "--out", str(tmp_path / "y"), "-q"]) == 0
     assert seen == dict(out=str(tmp_path / "y"), quick=False, progress=False, workers=2)
     with pytest.raises(SystemExit):
-        paper2019.main(["--out", str(tmp_path / "z"), "--no-progress"])  # the old flag: a usage error
+        cli.main(["paper", "--out", str(tmp_path / "z"), "--no-progress"])  # the old flag: a usage error
 
 
 STUDY_COVERAGE = (

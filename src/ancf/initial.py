@@ -45,7 +45,7 @@ def constraint_acceleration(system: System, q: np.ndarray, v: np.ndarray, t: flo
     """gamma, the right-hand side of C_q a = gamma that keeps the constraints at velocities v and time
     t: -(C_q v)_q v for the joints' (by a central difference of C_q v along v), the drives' from the
     exact derivatives of their motion (zeros without constraints)."""
-    from ancf.solvers.modal import tangent_and_constraints
+    from ancf.linearization import tangent_and_constraints
 
     gamma = np.zeros(system.m)
     scale = np.abs(v).max(initial=0.0)
@@ -61,7 +61,7 @@ def constraint_acceleration(system: System, q: np.ndarray, v: np.ndarray, t: flo
 
 def constraint_velocity(system: System, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> float:
     """max |C_q v + C_t|: how far velocities v at time t are from keeping the constraints (0 without)."""
-    from ancf.solvers.modal import tangent_and_constraints
+    from ancf.linearization import tangent_and_constraints
 
     if system.m == 0:
         return 0.0

@@ -13,8 +13,9 @@ import scipy.sparse as sp
 import scipy.sparse.csgraph
 import scipy.sparse.linalg
 
+from ancf.linearization import tangent_and_constraints
 from ancf.solvers.static import StaticSolution
-from ancf.system import System, evaluate
+from ancf.system import System
 
 DENSE_UP_TO = 250  # free coordinates up to which dense eigh beats sparse eigsh for 10 modes (measured)
 PIVOT_TOLERANCE = 1e-10  # a joint's constraints are dependent when a pivot is below this of its largest
@@ -67,19 +68,6 @@ def linear_modes(
             raise ValueError(f"the sparse eigensolver finds fewer modes than the {size} free coordinates: give count")
         w2, y = _lowest_sparse(K_z, M_z, count)
     return Modes(np.sqrt(np.maximum(w2, 0.0)), Z @ y, w2, about)
-
-
-def tangent_and_constraints(
-    system: System, q: np.ndarray, lam: np.ndarray, t: float = 0.0, load_factor: float = 0.0
-) -> tuple[sp.csr_matrix, sp.csr_matrix]:
-    """The tangent stiffness K(q, t) + lam C_qq (n x n), with the loads' stiffness times load_factor
-    (the moments'), and the constraint Jacobian C_q (m x n) at q, lam (unscaled, as in
-    StaticSolution) and time t."""
-    n = system.n
-    data, R = np.zeros(system.pattern.nnz), np.zeros(system.N)
-    evaluate(system.equations(), q, q, lam, 1.0, 0.0, load_factor, t, R, data, True, False)
-    full = system.csr(data)
-    return full[:n, :n], full[n:, :n]
 
 
 def null_space_basis(C: sp.csr_matrix) -> sp.csr_matrix:

@@ -1,6 +1,6 @@
 """The reference study (Zhang & Cheng 2019; docs/theory.md) in one command.
 
-    python -m ancf.studies.paper2019 --out DIR [--quick]
+    ancf paper --out DIR [--quick]
 
 Runs the stepped straight beam and the folded beam with both joint methods (T: transformation,
 C: constraint) and both integration variants, recovers the joint strains at B kinematically
@@ -597,7 +597,7 @@ def _write_outputs(tmp: Path, run: PaperRun, quick: bool) -> None:
     from ancf.studies import paper_figures
 
     write_csv(tmp / "joint_strains.csv", run.rows)
-    run.figures = paper_figures.make_figures(run.results, run.references, tmp)
+    run.figures = paper_figures.make_figures(run.results, run.references, REFERENCE_TOL, tmp)
     (tmp / "report.md").write_text(report_markdown(run, quick))
 
 
@@ -1035,17 +1035,3 @@ def report_markdown(run: PaperRun, quick: bool) -> str:
         for name, caption in run.figures:
             lines += [f"**{caption}**", "", f"![{caption}]({name})", ""]
     return "\n".join(lines) + "\n"
-
-
-# ----------------------------------------------------------------------------------------------
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """`python -m ancf.studies.paper2019 ARGS` is `ancf paper ARGS`: one command, one set of flags."""
-    from ancf.cli import main as ancf_main
-
-    return ancf_main(["paper", *(sys.argv[1:] if argv is None else argv)])
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -283,12 +283,12 @@ def histories(results, out: Path, figures: list) -> None:
         )
 
 
-def reference_ladders(references: dict, out: Path, figures: list) -> None:
-    """Force-balance joint strains of the reference runs against the step, relative to the reference."""
+def reference_ladders(references: dict, tolerance: float, out: Path, figures: list) -> None:
+    """Force-balance joint strains of the reference runs against the step, relative to the reference,
+    with the band of the references' convergence criterion (relative `tolerance`)."""
     if not references:
         return
     plt = _plt()
-    from ancf.studies.paper2019 import REFERENCE_TOL
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), layout="constrained")
     for k, (key, ref) in enumerate(references.items()):
@@ -298,8 +298,8 @@ def reference_ladders(references: dict, out: Path, figures: list) -> None:
         axes[0].semilogx(lad[:, 0], lad[:, 1] / ref.strain_left - 1, "o-", color=color, ms=3, label=name)
         axes[1].semilogx(lad[:, 0], lad[:, 2] / ref.strain_right - 1, "o-", color=color, ms=3, label=name)
     for ax, side in zip(axes, ("left (AB at B)", "right (BC at B)")):
-        ax.axhspan(-REFERENCE_TOL, REFERENCE_TOL, color="0.85", zorder=0, label=f"±{100 * REFERENCE_TOL:g} %")
-        ax.set_yscale("symlog", linthresh=REFERENCE_TOL / 10)
+        ax.axhspan(-tolerance, tolerance, color="0.85", zorder=0, label=f"±{100 * tolerance:g} %")
+        ax.set_yscale("symlog", linthresh=tolerance / 10)
         ax.set_xlabel("time step h [s]")
         ax.set_ylabel("relative difference from the reference")
         ax.set_title(f"method C, force balance, {side}", fontsize=9)
@@ -310,12 +310,12 @@ def reference_ladders(references: dict, out: Path, figures: list) -> None:
         out,
         "reference_convergence.png",
         f"Convergence of the joint strains with the time step (reference runs), symmetric log scale; grey band: "
-        f"the ±{100 * REFERENCE_TOL:g} % criterion of the references",
+        f"the ±{100 * tolerance:g} % criterion of the references",
         figures,
     )
 
 
-def make_figures(results, references: dict, out: Path) -> list[tuple[str, str]]:
+def make_figures(results, references: dict, reference_tolerance: float, out: Path) -> list[tuple[str, str]]:
     """Write every figure into out; return (file name, caption) pairs."""
     out = Path(out)
     figures: list = []
@@ -324,5 +324,5 @@ def make_figures(results, references: dict, out: Path) -> list[tuple[str, str]]:
     folded_profiles(results, out, figures)
     shapes(results, out, figures)
     histories(results, out, figures)
-    reference_ladders(references, out, figures)
+    reference_ladders(references, reference_tolerance, out, figures)
     return figures
