@@ -89,7 +89,7 @@ def _read_model_text(task: Task, directory: Path):
 def _warm_up_once(model) -> None:
     """Compile (or load from Numba's cache) the kernels of this kind of model, once per worker
     process: later runs of the same kind find them in memory."""
-    from ancf.compile_cache import warm_up_for
+    from ancf.warm_up import warm_up_for
 
     system, analysis = model.system, model.analysis
     if analysis.kind == "modal" and analysis.about == "reference":
@@ -115,7 +115,7 @@ def _solve(model):
     with CompileWatch() as watch:
         _warm_up_once(model)
         compiled, start = watch.seconds, time.perf_counter()
-        results = model.analysis.solve(model.system)
+        results = model.solve()
         results.statistics["wall_time_s"] = time.perf_counter() - start - watch.compiled_since(compiled)
     results.statistics["compile_time_s"] = watch.seconds
     return results
