@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: paper test lint docs bench clean clean-cache
+.PHONY: paper test quick memory-check lint docs bench clean clean-cache
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -26,6 +26,14 @@ docs: $(STAMP)
 
 test: lint docs
 	$(BIN)/python -m pytest -q
+
+# the suite without the slow tests (long reference runs), for the edit-and-check loop
+quick: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow and not memory"
+
+# every solver once with Numba's bounds checks on: recompiles every kernel, so CI runs it once
+memory-check: $(STAMP)
+	$(BIN)/python -m pytest -q -m memory tests/test_memory_safety.py
 
 # ancf against Exudyn on the stepped beam (benchmarks/README.md); Exudyn only for this target
 bench: $(STAMP)

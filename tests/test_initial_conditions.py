@@ -153,7 +153,7 @@ def test_a_model_file_sets_the_beam_moving(tmp_path):
     path.write_text(FREE_BEAM)
     model = read_model(path)
     assert model.analysis.velocity == (2.0, -1.0) and model.analysis.settings()["velocity"] == [2.0, -1.0]
-    results = model.analysis.solve(model.system)
+    results = model.solve()
     moved = results.members["beam"].position[-1] - results.reference_position("beam", results.members["beam"].s)
     np.testing.assert_allclose(moved, np.tile([0.2, -0.1], (len(moved), 1)), rtol=0, atol=1e-12)
 

@@ -289,10 +289,10 @@ def ctrl_c_in_numba_callback(*args, **kwargs):
 
 @pytest.mark.parametrize("interrupted", [ctrl_c, ctrl_c_in_numba_callback])
 def test_ctrl_c_during_a_static_run_says_that_nothing_was_written(tmp_path, monkeypatch, capsys, interrupted):
-    import ancf.solvers.static
+    import ancf.analysis
 
     out = tmp_path / "out"
-    monkeypatch.setattr(ancf.solvers.static, "solve_static", interrupted)
+    monkeypatch.setattr(ancf.analysis, "solve_static", interrupted)
     assert cli.main(["run", str(L_FRAME), "--out", str(out)]) == 130
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"ancf: interrupted. No results were written (a static analysis has no partial results); {out} was not created"

@@ -121,8 +121,8 @@ class Section:
         h = _positive(height, "section height")
         A = _positive(b * h, "section area A = width x height")  # 0 or inf where the product under- or overflows
         I = _positive(b * h * h * h / 12.0, "section inertia I = width x height^3 / 12")  # noqa: E741
-        I_y = _positive(h * b * b * b / 12.0, "section inertia I_y = height x width^3 / 12")
-        return cls(A, I, I_y, _positive(rectangle_torsion(b, h), "torsion constant J of the rectangle"))
+        # I_y and J stay unchecked here (0 where they underflow): a member checks what its element reads
+        return cls(A, I, h * b * b * b / 12.0, rectangle_torsion(b, h))
 
     @classmethod
     def circle(cls, diameter: float) -> "Section":

@@ -14,11 +14,15 @@ from ancf.quadrature import gauss
 
 def basis(xi, L) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """S, dS/ds and d2S/ds2 (each (..., 4)) at xi (...) of elements of lengths L (... or a number)."""
-    xi, L = np.asarray(xi, dtype=float), np.asarray(L, dtype=float)
-    S = np.stack(
-        [1 - 3 * xi**2 + 2 * xi**3, L * (xi - 2 * xi**2 + xi**3), 3 * xi**2 - 2 * xi**3, L * (xi**3 - xi**2)], -1
-    )
-    dS = np.stack([(6 * xi**2 - 6 * xi) / L, 1 - 4 * xi + 3 * xi**2, (6 * xi - 6 * xi**2) / L, 3 * xi**2 - 2 * xi], -1)
+    xi = np.asarray(xi, dtype=float)
+    return _functions(xi, xi * xi, xi * xi * xi, np.asarray(L, dtype=float))
+
+
+def _functions(xi, x2, x3, L) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The basis from xi and its square x2 and cube x3 (the element integrals take them from
+    np.power, which rounds the cube differently from xi * xi * xi)."""
+    S = np.stack([1 - 3 * x2 + 2 * x3, L * (xi - 2 * x2 + x3), 3 * x2 - 2 * x3, L * (x3 - x2)], -1)
+    dS = np.stack([(6 * x2 - 6 * xi) / L, 1 - 4 * xi + 3 * x2, (6 * xi - 6 * x2) / L, 3 * x2 - 2 * xi], -1)
     ddS = np.stack([(12 * xi - 6) / L**2, (6 * xi - 4) / L, (6 - 12 * xi) / L**2, (6 * xi - 2) / L], axis=-1)
     return S, dS, ddS
 
@@ -37,10 +41,10 @@ def _integrals() -> tuple[np.ndarray, np.ndarray]:
     (Gauss rules of degrees 7 and 3 for the polynomials of degrees 6 and 3)."""
     mass, load = np.zeros((4, 4)), np.zeros(4)
     for xi, w in zip(gauss(4).points, gauss(4).weights):
-        S = basis(xi, 1.0)[0]
+        S = _functions(xi, xi**2, xi**3, 1.0)[0]
         mass += w * np.outer(S, S)
     for xi, w in zip(gauss(2).points, gauss(2).weights):
-        load += w * basis(xi, 1.0)[0]
+        load += w * _functions(xi, xi**2, xi**3, 1.0)[0]
     return mass, load
 
 
