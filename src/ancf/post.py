@@ -22,7 +22,8 @@ from ancf.system import System
 @dataclass(frozen=True)
 class SectionValues:
     """Values at points s of a member (arrays (p,), or (k, p) for k states): Green-Lagrange strain,
-    curvature, axial force EA eps, moment EI kappa, position (..., p, d)."""
+    curvature, axial force EA eps, moment EI kappa, position (..., p, d). In the plane the curvature
+    and moment are signed numbers; in space they are vectors (..., p, 3), along the axis of bending."""
 
     s: np.ndarray
     strain: np.ndarray
@@ -42,8 +43,8 @@ class JointSide:
     member: str
     end: str  # "start" or "end" of the member
     strain: float  # kinematic, from the element's own strain at its end
-    curvature: float
-    moment: float
+    curvature: float | tuple[float, ...]  # signed in the plane, a vector in space
+    moment: float | tuple[float, ...]
     force_axial: float  # N from the joint's force balance, tension positive
     force_strain: float  # N / EA: the joint strain to use
     force: tuple[float, ...]  # f_j = Q_int + M a - Q_ext of the end element, position rows at the joint
@@ -59,8 +60,8 @@ class JointSideTable:
     member: list[str]
     end: list[str]
     strain: np.ndarray
-    curvature: np.ndarray
-    moment: np.ndarray
+    curvature: np.ndarray  # (k, j), or (k, j, 3) in space
+    moment: np.ndarray  # as curvature
     force_axial: np.ndarray
     force_strain: np.ndarray
     force: np.ndarray  # (k, j, d)
@@ -78,14 +79,18 @@ class JointSideTable:
                 self.member[j],
                 self.end[j],
                 float(self.strain[i, j]),
-                float(self.curvature[i, j]),
-                float(self.moment[i, j]),
+                _number_or_vector(self.curvature[i, j]),
+                _number_or_vector(self.moment[i, j]),
                 float(self.force_axial[i, j]),
                 float(self.force_strain[i, j]),
                 tuple(float(f) for f in self.force[i, j]),
             )  # fmt: skip
             for j in range(len(self.member))
         ]
+
+
+def _number_or_vector(x: np.ndarray) -> float | tuple[float, ...]:
+    return float(x) if x.ndim == 0 else tuple(float(v) for v in x)
 
 
 def _member_index(system: System, member: str) -> int:
@@ -154,7 +159,9 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
     k = q.shape[0]
     ends = [(j, end) for j, joint in enumerate(system.cmap.joints) for end in joint.ends]
     count = len(ends)
-    values = {name: np.zeros((k, count)) for name in ("strain", "curvature", "moment", "force_axial", "force_strain")}
+    values = {name: np.zeros((k, count)) for name in ("strain", "force_axial", "force_strain")}
+    bending = mesh.dimension == 3  # the curvature is a vector in space, a signed number in the plane
+    values |= {name: np.zeros((k, count, 3) if bending else (k, count)) for name in ("curvature", "moment")}
     force = np.zeros((k, count, mesh.dimension))
     for g, group in enumerate(mesh.groups):
         mine = [i for i, (_, end) in enumerate(ends) if mesh.element_group[end.element] == g]
@@ -190,7 +197,7 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
         EI = np.array([m.EI for m in members])
         values["strain"][:, mine] = strain
         values["curvature"][:, mine] = curvature
-        values["moment"][:, mine] = EI * curvature
+        values["moment"][:, mine] = (EI[:, None] if bending else EI) * curvature
     joints = system.cmap.joints
     return JointSideTable(
         joint=np.array([j for j, _ in ends], dtype=np.int64),

@@ -20,6 +20,7 @@ import numpy as np
 
 from ancf import geometry
 from ancf.constraints.slope_angle import SlopeAngle
+from ancf.constraints.slope_directions import SlopeDirections
 from ancf.loads.moments import PlanarMoments
 
 
@@ -142,7 +143,12 @@ POINT_SLOPE_2D = NodeType(
 POINT_3D = NodeType("point (in space)", 3, (Block("r", 3, "position"),))
 """A point in space: a bar's node."""
 
-POINT_SLOPE_3D = NodeType("point and slope (in space)", 3, (Block("r", 3, "position"), Block("r_s", 3, "slope", 1)))
+POINT_SLOPE_3D = NodeType(
+    "point and slope (in space)",
+    3,
+    (Block("r", 3, "position"), Block("r_s", 3, "slope", vectors=1)),
+    rigid_joint=SlopeDirections,
+)
 """A point in space with its slope r' = dr/ds: a node of the gradient-deficient beam in space (the cable)."""
 
 POINT_GRADIENTS_3D = NodeType(
