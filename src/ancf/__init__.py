@@ -17,8 +17,10 @@ __version__ = "0.1.0"
 # the API goes here, not into an import at the top (that would load Numba with `import ancf`)
 _API = {
     "ModelError": "ancf.errors",
+    "ObjectivityWarning": "ancf.errors",
     "SolverError": "ancf.errors",
     "rigid_velocity": "ancf.initial",
+    "rigid_rotation": "ancf.initial",
     "Material": "ancf.model",
     "Section": "ancf.model",
     "Structure": "ancf.model",

@@ -9,6 +9,10 @@ class SolverError(RuntimeError):
     """A solver could not converge: the message says where, how far it got, and the likely cause."""
 
 
+class ObjectivityWarning(UserWarning):
+    """A joint method that a rigid rotation of the structure strains (method T at a kink in space)."""
+
+
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a dynamic analysis between two compiled stretches of steps; `trajectory`
     holds the output instants reached (a KeyboardInterrupt, so code that stops on it still does)."""

@@ -1,5 +1,5 @@
-"""Initial velocities: a rigid motion of the whole structure in reduced coordinates, and the
-velocity terms that make a moving start consistent with method C's constraints and the drives."""
+"""Rigid motions of the whole structure in reduced coordinates (a velocity, a finite rotation), and
+the velocity terms that make a moving start consistent with method C's constraints and the drives."""
 
 import numpy as np
 import scipy.sparse as sp
@@ -42,6 +42,33 @@ def rigid_velocity(system: System, velocity=None, angular_velocity=0.0, about=No
         )
     return v
 
+
+
+def rigid_rotation(system: System, rotation, about=None, q=None) -> np.ndarray:
+    """Reduced coordinates of state q (None: the reference) turned rigidly by the rotation matrix
+    (d x d) about the point `about` (default the origin).
+
+    Every reduced coordinate turns with the first block that holds it as it is (its map the
+    identity): a node's own coordinates turn with the node, and the coordinates that method T shares
+    at a joint turn as the slope of the member whose orientation the joint takes. The other members'
+    slopes there become A^i R g, which is what the method makes of the rotation (it is R A^i g only
+    where the two commute): the measure of its objectivity. ValueError where supports hold
+    coordinates (nothing turns them)."""
+    R = np.asarray(rotation, dtype=float)
+    d = system.structure.dimension
+    about = np.zeros(d) if about is None else np.asarray(about, dtype=float)
+    q = system.q0 if q is None else np.asarray(q, dtype=float)
+    cmap = system.cmap
+    turned = np.full(system.n, np.nan)
+    for b, block in enumerate(cmap.block_type):
+        dofs, T = cmap.dofs[b, : block.size], cmap.T[b, : block.size, : block.size]
+        if (dofs < 0).any() or not np.array_equal(T, np.eye(block.size)) or not np.isnan(turned[dofs]).all():
+            continue
+        value = cmap.node_type[cmap.block_node[b]].rotated(block, R) @ (q[dofs] - (about if block.is_position else 0.0))
+        turned[dofs] = value + (about if block.is_position else 0.0)
+    if np.isnan(turned).any() or (cmap.dofs < 0).all(axis=1).any():
+        raise ValueError("rigid_rotation: supports hold the structure (only a free structure turns rigidly)")
+    return turned
 
 def constraint_acceleration(system: System, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
     """gamma, the right-hand side of C_q a = gamma that keeps the constraints at velocities v and time

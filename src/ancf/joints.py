@@ -20,12 +20,13 @@ Supports act after the joint method: "pinned" fixes the position (offset only); 
 keeps every vector of the orientation blocks at the point in its direction (the node type's clamp).
 """
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
 from ancf.elements.nodes import Block, NodeType
-from ancf.errors import ModelError
+from ancf.errors import ModelError, ObjectivityWarning
 from ancf.mapping import block_values
 from ancf.mesh import MemberEnd, Mesh
 from ancf.model import JOINT_METHODS
@@ -170,6 +171,15 @@ def _transformation(b: _Builder, ends: _Orientations) -> list:
     """Method T: one joint orientation (the first member's), each member's a constant map of it."""
     t, first = ends.node_type, ends.frames[0]
     maps = [t.joint_map(first, frame) for frame in ends.frames]
+    if not t.objective_joint_maps and any(not np.allclose(A, np.eye(A.shape[0]), atol=1e-12) for A in maps):
+        warnings.warn(
+            f"{ends.label}: method T ('transformation') of slopes in space is not objective where members "
+            "meet at an angle: a rigid rotation of the structure out of their plane by phi strains the "
+            "joint (strain energy 2 EI phi^2 / l in the end element of length l of each member turned "
+            "from the first, for small phi). Use method C ('constraint') for motions out of that plane",
+            ObjectivityWarning,
+            stacklevel=2,
+        )
     b.share(ends.blocks, maps, t.orientation_reference(first))
     return []
 

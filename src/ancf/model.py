@@ -1,7 +1,7 @@
 """What the user describes: members, sections, materials, supports, joints and loads of a planar structure."""
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -448,6 +448,34 @@ class Structure:
         """Gravitational acceleration vector (gx, gy) [m/s^2], e.g. (0, -9.81), times amplitude(t)."""
         self.gravity = _vector(acceleration, "gravity", self.dimension)
         self.gravity_amplitude = _amplitude(amplitude, "gravity")
+
+    def in_space(self, rotation=None, origin=None) -> "Structure":
+        """This planar structure in space: every point (x, y) at origin + rotation @ (x, y, 0), every
+        force and gravity turned alike (default: in the x-y plane, as it is). Moments and drives
+        are planar: a ModelError names them."""
+        if self.dimension != 2:
+            raise ModelError("in_space: the structure is in space already")
+        if self.moments or self.drives:
+            raise ModelError("in_space: moments and drives are planar (not yet carried into space)")
+        R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
+        o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
+
+        def point(p):
+            return tuple(float(x) for x in o + R @ np.array([p[0], p[1], 0.0]))
+
+        def vector(v):
+            return tuple(float(x) for x in R @ np.array([v[0], v[1], 0.0]))
+
+        return replace(
+            self,
+            dimension=3,
+            members=[replace(m, start=point(m.start), end=point(m.end)) for m in self.members],
+            supports=[replace(x, point=point(x.point)) for x in self.supports],
+            joints=[replace(x, point=point(x.point)) for x in self.joints],
+            point_loads=[replace(x, point=point(x.point), force=vector(x.force)) for x in self.point_loads],
+            distributed_loads=[replace(x, force_per_length=vector(x.force_per_length)) for x in self.distributed_loads],
+            gravity=vector(self.gravity),
+        )
 
     def _names(self) -> dict[str, int]:
         """Index of every member by name, rebuilt when `members` was changed from outside."""

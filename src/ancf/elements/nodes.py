@@ -50,6 +50,13 @@ class NodeType:
     rigid_joint: type | None = None  # the constraint kind of method C between two nodes' orientations
     moments: type | None = None  # the load kind of concentrated moments on the orientation
 
+    @property
+    def objective_joint_maps(self) -> bool:
+        """Whether method T's maps (joint_map) commute with every rigid rotation: in the plane, where
+        all rotations share one axis, and for gradient matrices (J Q^i); not for single slopes in
+        space (A^i R g differs from R A^i g unless R turns about A^i's axis)."""
+        return self.dimension == 2 or self.orientation is None or self.orientation.vectors > 1
+
     def __post_init__(self):
         assert self.blocks[0].is_position and all(not b.is_position for b in self.blocks[1:])
         assert all(b.size == self.dimension * max(b.vectors, 1) for b in self.blocks)

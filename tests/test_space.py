@@ -1,0 +1,168 @@
+"""Structures of cables in space: planar cases carried into space, and the objectivity of each joint method.
+
+A rigid rotation of a free structure must leave no strain energy, no elastic force and no joint
+strain. Method C (the slope_directions constraint kind) and method T at collinear joints keep that
+to round-off; method T at a kink in space does not (A^i R g differs from R A^i g), and its error
+is measured here against its small-angle value 2 EI phi^2 / l.
+"""
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import ancf
+from ancf.geometry import rotation_about
+from ancf.studies.benchmarks import folded_beam, stepped_beam
+from ancf.system import evaluate
+
+STEEL = dict(width=0.01, height=0.01, E=2e11, density=7800.0)
+EI = STEEL["E"] * STEEL["width"] * STEEL["height"] ** 3 / 12
+AXES = {"x": (1, 0, 0), "y": (0, 1, 0), "z": (0, 0, 1), "oblique": (1, -2, 0.5)}
+
+
+def l_frame(method: str, elements: int = 4) -> ancf.Structure:
+    """Two members of 1 m at a right angle in the x-y plane, free in space."""
+    s = ancf.Structure(dimension=3, joint_method=method)
+    s.add_member("a", (0, 0, 0), (1, 0, 0), elements=elements, **STEEL)
+    s.add_member("b", (1, 0, 0), (1, 1, 0), elements=elements, **STEEL)
+    return s
+
+
+def t_frame(method: str, elements: int = 4) -> ancf.Structure:
+    """Three members at one joint: two collinear along x, one along y."""
+    s = ancf.Structure(dimension=3, joint_method=method)
+    s.add_member("a", (0, 0, 0), (1, 0, 0), elements=elements, **STEEL)
+    s.add_member("b", (1, 0, 0), (2, 0, 0), elements=elements, **STEEL)
+    s.add_member("c", (1, 0, 0), (1, 1, 0), elements=elements, **STEEL)
+    return s
+
+
+def free_folded_beam(method: str) -> ancf.Structure:
+    """The study's folded beam in space, without its support and gravity."""
+    s = folded_beam(method, 4).in_space()
+    s.supports.clear()
+    s.gravity = (0.0, 0.0, 0.0)
+    return s
+
+
+def system_of(structure: ancf.Structure) -> ancf.System:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ancf.ObjectivityWarning)
+        return ancf.System(structure)
+
+
+def spurious(system: ancf.System, q: np.ndarray) -> tuple[float, float, float]:
+    """Strain energy, largest elastic force and largest force-balance joint strain at q (no loads)."""
+    U = system.energies(q, np.zeros(system.n))[1]
+    R = np.zeros(system.N)
+    evaluate(system.equations(), q, q, np.zeros(system.m), 1.0, 0.0, 0.0, 0.0, R, R[:0], False, False)
+    joint_strain = max(abs(side.force_strain) for side in ancf.joint_sides(system, q))
+    return U, float(np.abs(R[: system.n]).max()), joint_strain
+
+
+@pytest.mark.filterwarnings("ignore::ancf.errors.ObjectivityWarning")  # the motion stays in the joint's plane
+@pytest.mark.parametrize("case", ["folded transformation", "folded constraint", "stepped transformation"])
+def test_a_planar_case_in_any_plane_of_space_gives_the_planar_joint_strains(case):
+    """The study's beams as 3D cables, in the x-y plane and in an oblique plane with gravity turned
+    alike: the same motion and joint strains as the planar run, to round-off (Newton converged
+    tightly: in another plane its iterates stop elsewhere within a looser tolerance)."""
+    shape, method = case.split()
+    planar = folded_beam(method, 4) if shape == "folded" else stepped_beam(method, 0.004, 4)
+    R = rotation_about((1, 2, 3), 1.1)
+    reference = ancf.System(planar)
+    newton = ancf.Newton(rtol=1e-13, xtol=1e-14)
+    trajectory = ancf.solve_dynamic(reference, 0.1, 0.01, newton=newton, output_times=[0.1])
+    expected = [s.force_strain for s in ancf.joint_sides(reference, trajectory.q[-1], trajectory.a[-1], 0.1)]
+    for turn in (None, R):
+        system = ancf.System(planar.in_space(turn, None if turn is None else (0.3, -1.0, 2.0)))
+        assert system.n == reference.n * 3 // 2  # every node: 6 coordinates instead of 4
+        moved = ancf.solve_dynamic(system, 0.1, 0.01, newton=newton, output_times=[0.1])
+        got = [s.force_strain for s in ancf.joint_sides(system, moved.q[-1], moved.a[-1], 0.1)]
+        np.testing.assert_allclose(got, expected, rtol=1e-9)
+        np.testing.assert_allclose(moved.strain, trajectory.strain, rtol=1e-9)
+
+
+@pytest.mark.parametrize("build", [l_frame, t_frame, free_folded_beam], ids=["L", "T", "folded"])
+@pytest.mark.parametrize("axis", list(AXES))
+def test_method_c_in_space_is_objective(build, axis):
+    """Method C: a rigid rotation of 30 to 180 degrees about any axis leaves round-off only, and the
+    joint's constraints hold."""
+    system = system_of(build("constraint"))
+    scale = EI / 0.25  # the bending energy of a unit rotation of an end element
+    for degrees in (30, 90, 150, 180):
+        q = ancf.rigid_rotation(system, rotation_about(AXES[axis], math.radians(degrees)))
+        U, force, joint_strain = spurious(system, q)
+        assert U < 1e-20 * scale and force < 1e-6 and joint_strain < 1e-14, (degrees, U, force, joint_strain)
+        assert system.constraint_violation(q) < 1e-14
+
+
+def test_method_t_in_space_is_objective_at_collinear_joints_and_about_the_joints_normal():
+    """Method T's maps are the identity at collinear joints, and commute with rotations about the
+    normal of a kinked joint's plane: no spurious strain in either case."""
+    collinear = ancf.Structure(dimension=3, joint_method="transformation")
+    collinear.add_member("a", (0, 0, 0), (1, 0, 0), elements=4, **STEEL)
+    collinear.add_member("b", (1, 0, 0), (2, 0, 0), elements=4, **STEEL)
+    cases = [(system_of(collinear), axis) for axis in AXES.values()] + [(system_of(l_frame("transformation")), AXES["z"])]
+    for system, axis in cases:
+        q = ancf.rigid_rotation(system, rotation_about(axis, math.radians(70)))
+        U, force, joint_strain = spurious(system, q)
+        assert U < 1e-20 and force < 1e-6 and joint_strain < 1e-14
+
+
+@pytest.mark.parametrize("elements", [4, 8])
+def test_method_t_at_a_kink_in_space_strains_under_rotation_as_predicted(elements):
+    """The L turned by phi about x or y (out of its plane): member b's joint slope is A R g instead
+    of R A g, off by phi, so its end element (length l) bends with 2 EI phi^2 / l for small phi,
+    growing with the mesh; at 30 degrees the force-balance joint strain is of order 1e-2."""
+    system = system_of(l_frame("transformation", elements))
+    l_element = 1.0 / elements
+    for axis in ("x", "y"):
+        for degrees in (0.1, 1.0):
+            phi = math.radians(degrees)
+            U, _, _ = spurious(system, ancf.rigid_rotation(system, rotation_about(AXES[axis], phi)))
+            assert U == pytest.approx(2 * EI * phi**2 / l_element, rel=2e-2 * degrees)
+        U, _, joint_strain = spurious(system, ancf.rigid_rotation(system, rotation_about(AXES[axis], math.radians(30))))
+        assert U > 1e3 and 1e-2 < joint_strain < 1e-1
+
+
+def test_method_t_at_a_kink_in_space_warns():
+    with pytest.warns(ancf.ObjectivityWarning, match=r"joint at \(1.0, 0.0, 0.0\).*not objective"):
+        ancf.System(l_frame("transformation"))
+
+
+def test_rigid_rotation_refuses_a_supported_structure():
+    s = l_frame("constraint")
+    s.add_support((0, 0, 0), "pinned")
+    with pytest.raises(ValueError, match="supports hold"):
+        ancf.rigid_rotation(ancf.System(s), rotation_about((1, 0, 0), 0.3))
+
+
+def test_a_spinning_structure_moves_alike_in_every_orientation_with_method_c():
+    """The L spinning at 0.5 rad/s about an oblique axis for a quarter turn, no loads, and the same L
+    built turned by R spinning about R omega: one motion seen in two frames, so the same energies
+    (to Newton's tolerance); the total energy within generalized-alpha's second-order error
+    (Omega h)^2 T of its start; the joint's constraint held."""
+    rate, h = 0.5, 0.01
+    t_end = 0.25 * 2 * math.pi / rate
+    omega = rate * np.array(AXES["oblique"]) / np.linalg.norm(AXES["oblique"])
+    R = rotation_about((0.3, 1.0, -0.4), 2.0)
+    planar = ancf.Structure(joint_method="constraint")
+    planar.add_member("a", (0, 0), (1, 0), elements=4, **STEEL)
+    planar.add_member("b", (1, 0), (1, 1), elements=4, **STEEL)
+    newton = ancf.Newton(rtol=1e-12, xtol=1e-14)
+    runs = []
+    for turn in (np.eye(3), R):
+        system = ancf.System(planar.in_space(turn))
+        v = ancf.rigid_velocity(system, angular_velocity=turn @ omega)
+        runs.append(
+            ancf.solve_dynamic(system, t_end, h, newton=newton, initial=(system.q0, v), output_times=[0.0, t_end])
+        )
+    first, turned = runs
+    T0 = first.kinetic[0]
+    assert first.strain[-1] > 1e-8 * T0  # the centrifugal load bends the members
+    np.testing.assert_allclose(turned.strain, first.strain, rtol=1e-7, atol=1e-20 * T0)  # (t = 0: round-off)
+    np.testing.assert_allclose(turned.kinetic, first.kinetic, rtol=1e-12)
+    assert np.abs(first.total_energy - first.total_energy[0]).max() < (rate * h) ** 2 * T0
+    assert max(np.abs(first.constraint_residual).max(), np.abs(turned.constraint_residual).max()) < 1e-12
