@@ -104,7 +104,8 @@ def test_method_t_in_space_is_objective_at_collinear_joints_and_about_the_joints
     collinear = ancf.Structure(dimension=3, joint_method="transformation")
     collinear.add_member("a", (0, 0, 0), (1, 0, 0), elements=4, **STEEL)
     collinear.add_member("b", (1, 0, 0), (2, 0, 0), elements=4, **STEEL)
-    cases = [(system_of(collinear), axis) for axis in AXES.values()] + [(system_of(l_frame("transformation")), AXES["z"])]
+    cases = [(system_of(collinear), axis) for axis in AXES.values()]
+    cases.append((system_of(l_frame("transformation")), AXES["z"]))
     for system, axis in cases:
         q = ancf.rigid_rotation(system, rotation_about(axis, math.radians(70)))
         U, force, joint_strain = spurious(system, q)

@@ -43,7 +43,6 @@ def rigid_velocity(system: System, velocity=None, angular_velocity=0.0, about=No
     return v
 
 
-
 def rigid_rotation(system: System, rotation, about=None, q=None) -> np.ndarray:
     """Reduced coordinates of state q (None: the reference) turned rigidly by the rotation matrix
     (d x d) about the point `about` (default the origin).
@@ -69,6 +68,7 @@ def rigid_rotation(system: System, rotation, about=None, q=None) -> np.ndarray:
     if np.isnan(turned).any() or (cmap.dofs < 0).all(axis=1).any():
         raise ValueError("rigid_rotation: supports hold the structure (only a free structure turns rigidly)")
     return turned
+
 
 def constraint_acceleration(system: System, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> np.ndarray:
     """gamma, the right-hand side of C_q a = gamma that keeps the constraints at velocities v and time
