@@ -162,3 +162,41 @@ def test_spin_up_drive_applies_the_hub_torque_and_the_centrifugal_pull(tmp_path)
     pull = np.hypot(*last["drives"][0]["force"])
     assert pull == pytest.approx(beam.rho_A * omega**2 * beam.length**2 / 2, rel=0.01)
     assert last["energy"]["work"] == pytest.approx(inertia * omega**2 / 2, rel=0.01)
+
+
+def test_tripod_top_sags_as_the_truss_of_its_legs(tmp_path):
+    """Without gravity, the top of the tripod (legs of length L at angle alpha from the vertical,
+    pinned feet, rigid top) sinks by P L / (3 EA cos^2 alpha) under a vertical load P, as a truss:
+    the rigid top adds bending of order (h / L)^2. With gravity (the example) it sinks a little more."""
+    import ancf
+
+    path = next(p for p in EXAMPLES if p.stem == "tripod")
+    model = read_model(path)
+    structure = model.structure
+    top = np.array(structure.point_loads[0].point)
+    P = -structure.point_loads[0].force[2]
+    leg = structure.members[0]
+    cos_alpha = top[2] / leg.length
+    truss = P * leg.length / (3 * leg.EA * cos_alpha**2)
+    structure.gravity = (0.0, 0.0, 0.0)
+    system = ancf.System(structure)
+    sag = top[2] - ancf.point_position(system, ancf.solve_static(system).q, tuple(top))[2]
+    assert sag == pytest.approx(truss, rel=1e-3)
+    run(path, tmp_path / "out")
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        assert truss < top[2] - f["members/leg_a/position"][0, -1, 2] < 1.2 * truss
+
+
+def test_pendulum_in_space_starts_with_its_kinetic_energy_and_keeps_it_to_second_order():
+    """The turning pendulum: E(0) = rho A omega^2 L^3 / 6, and generalized-alpha's energy error
+    shrinks four times with half the step (second order)."""
+    from dataclasses import replace
+
+    model = read_model(next(p for p in EXAMPLES if p.stem == "pendulum_3d"))
+    member, omega = model.structure.members[0], model.analysis.angular_velocity[2]
+    drift = []
+    for step in (model.analysis.step, model.analysis.step / 2):
+        energy = replace(model.analysis, step=step).solve(model.system).total_energy
+        assert energy[0] == pytest.approx(member.rho_A * omega**2 * member.length**3 / 6, rel=1e-12)
+        drift.append(np.abs(energy - energy[0]).max() / energy[0])
+    assert 3.5 < drift[0] / drift[1] < 4.5

@@ -4,6 +4,8 @@ that runs the solver on a System and returns the solver's solution (ancf.io turn
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
+import numpy as np
+
 from ancf.initial import rigid_velocity
 from ancf.solution import Trajectory
 from ancf.solvers.generalized_alpha import GeneralizedAlpha, solve_dynamic
@@ -50,9 +52,11 @@ class DynamicAnalysis:
     newton: Newton
     output_times: tuple[float, ...] | None
     start: str = "rest"  # or "static": from the static equilibrium under the loads
-    velocity: tuple[float, float] = (0.0, 0.0)  # initial rigid motion: translation [m/s] ...
-    angular_velocity: float = 0.0  # ... and rotation [rad/s] about the point `about`
-    about: tuple[float, float] = (0.0, 0.0)
+    velocity: tuple[float, ...] = (0.0, 0.0)  # initial rigid motion: translation [m/s] ...
+    angular_velocity: float | tuple[float, ...] = (
+        0.0  # ... and rotation [rad/s] about the point `about` (in space a vector)
+    )
+    about: tuple[float, ...] = (0.0, 0.0)
 
     kind: ClassVar[str] = "dynamic"
     STARTS: ClassVar[tuple[str, ...]] = ("rest", "static")
@@ -70,13 +74,15 @@ class DynamicAnalysis:
             "output_times": None if self.output_times is None else list(self.output_times),
             "start": self.start,
             "velocity": list(self.velocity),
-            "angular_velocity": self.angular_velocity,
+            "angular_velocity": self.angular_velocity
+            if np.ndim(self.angular_velocity) == 0
+            else list(self.angular_velocity),
             "about": list(self.about),
         }
 
     def initial(self, system: System):
         """(q, v) at t = 0, or None for rest in the undeformed state."""
-        moving = self.velocity != (0.0, 0.0) or self.angular_velocity != 0.0
+        moving = any(self.velocity) or bool(np.any(self.angular_velocity))
         if self.start == "rest" and not moving:
             return None
         q = solve_static(system).q if self.start == "static" else system.q0

@@ -359,7 +359,7 @@ def _print_summary(model, results, out: Path) -> None:
             any_sides = True
             print(f"{when}, joint strains:\n  {'':<38s} {'kinematic':>13s}  {'force balance':>13s}")
         for d in sides:
-            where = f"joint {d.joint} ({d.xy[0]:g}, {d.xy[1]:g}) {d.member} {d.end}"
+            where = f"joint {d.joint} ({', '.join(f'{x:g}' for x in d.xy)}) {d.member} {d.end}"
             print(f"  {where:<38s} {d.strain:13.5e}  {d.force_strain:13.5e}")
     if any_sides:
         print(

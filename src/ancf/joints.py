@@ -174,9 +174,11 @@ def _transformation(b: _Builder, ends: _Orientations) -> list:
     if not t.objective_joint_maps and any(not np.allclose(A, np.eye(A.shape[0]), atol=1e-12) for A in maps):
         warnings.warn(
             f"{ends.label}: method T ('transformation') of slopes in space is not objective where members "
-            "meet at an angle: a rigid rotation of the structure out of their plane by phi strains the "
-            "joint (strain energy 2 EI phi^2 / l in the end element of length l of each member turned "
-            "from the first, for small phi). Use method C ('constraint') for motions out of that plane",
+            "meet at an angle: a rigid rotation of the structure by a small angle phi about an axis out of "
+            "the members' plane leaves a member's joint slope up to 2 sin(theta / 2) phi off its turned "
+            "direction (theta: its angle to the first member), which strains its end element (length l) "
+            "with 2 EI (that angle)^2 / l. Use method C ('constraint') where the joint can turn out of "
+            "that plane",
             ObjectivityWarning,
             stacklevel=2,
         )

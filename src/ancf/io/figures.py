@@ -24,6 +24,24 @@ def _label(f, i: int) -> str:
     return f"t = {t:g} s" if f.attrs["analysis"] == "dynamic" else f"load factor {t:g}"
 
 
+def _axes(fig, rows: int, columns: int, index: int, space: bool):
+    """A subplot for a shape: a 3D one for a structure in space."""
+    return fig.add_subplot(rows, columns, index, projection="3d" if space else None)
+
+
+def _frame_shape(ax, points: np.ndarray) -> None:
+    """Equal scales on every axis, labelled: in the plane an equal aspect, in space a box shaped
+    like the points' extent (its thin sides at least a tenth of the longest)."""
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    if points.shape[1] == 2:
+        ax.set_aspect("equal")
+        return
+    ax.set_zlabel("z [m]")
+    extent = np.ptp(points, axis=0)
+    ax.set_box_aspect(np.maximum(extent, 0.1 * extent.max()))
+
+
 def open_results(results_file: Path):
     """The results file opened for reading (an h5py.File); ValueError if it is not one of ours."""
     import h5py
@@ -63,7 +81,9 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
             ]
             for n, i in enumerate(shown):
                 axes[0, col].plot(g["s"][:], g["strain"][i], ".-", color=f"C{n}", label=_label(f, i))
-                axes[1, col].plot(g["s"][:], g["curvature"][i], ".-", color=f"C{n}")
+                curvature = g["curvature"][i]  # in space a vector: its length is drawn
+                curvature = np.linalg.norm(curvature, axis=-1) if curvature.ndim == 2 else curvature
+                axes[1, col].plot(g["s"][:], curvature, ".-", color=f"C{n}")
                 for j, s in ends:  # the joint strain to use, at the member's end
                     axes[0, col].plot(
                         s, sides["force_strain"][i, j], "D", mfc="none", ms=8, color=f"C{n}",
@@ -72,7 +92,8 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
             axes[0, col].set_title(f"member {name}")
             axes[1, col].set_xlabel("arc length s [m]")
         axes[0, 0].set_ylabel("axial strain")
-        axes[1, 0].set_ylabel("curvature [1/m]")
+        space = f["members"][members[0]]["shape"]["reference_position"].shape[-1] == 3
+        axes[1, 0].set_ylabel("curvature |kappa| [1/m]" if space else "curvature [1/m]")
         fig.suptitle(title)
         handles = {}
         for ax in axes[0]:
@@ -82,17 +103,19 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
         fig.savefig(written[-1], dpi=120)
         plt.close(fig)
 
-        fig, ax = plt.subplots(figsize=(6, 5.5), layout="constrained")
+        fig = plt.figure(figsize=(6, 5.5), layout="constrained")
+        ax = _axes(fig, 1, 1, 1, space)
+        drawn = []
         for k, name in enumerate(members):
             g = f["members"][name]["shape"]
             ref = g["reference_position"][:]
-            ax.plot(ref[:, 0], ref[:, 1], "k--", lw=0.8, label="undeformed" if k == 0 else None)
+            ax.plot(*ref.T, "k--", lw=0.8, label="undeformed" if k == 0 else None)
+            drawn.append(ref)
             for j, i in enumerate(shown):
                 p = ref + scale * (g["position"][i] - ref)
-                ax.plot(p[:, 0], p[:, 1], color=f"C{j}", label=_label(f, i) if k == 0 else None)
-        ax.set_aspect("equal")
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
+                ax.plot(*p.T, color=f"C{j}", label=_label(f, i) if k == 0 else None)
+                drawn.append(p)
+        _frame_shape(ax, np.vstack(drawn))
         ax.set_title(title if scale == 1 else f"{title} (displacements x {scale:g})")
         fig.legend(loc="outside lower center", ncols=4, fontsize="small")  # beside the structure, not over it
         written.append(out / "shape.png")
@@ -163,20 +186,20 @@ def _modes_figure(f, members: list[str], title: str, path: Path) -> Path:
     count = min(len(frequency), MAX_MODES)
     shapes = [f["members"][name]["shape"] for name in members]
     ref = np.vstack([g["reference_position"][:] for g in shapes])
-    amplitude = MODE_AMPLITUDE * max(np.ptp(ref[:, 0]), np.ptp(ref[:, 1]))
+    amplitude = MODE_AMPLITUDE * np.ptp(ref, axis=0).max()
     columns = min(count, 3)
     rows = -(-count // columns)
-    fig, axes = plt.subplots(rows, columns, figsize=(4 * columns, 3.6 * rows), squeeze=False, layout="constrained")
-    for k, ax in enumerate(axes.flat):
-        if k >= count:
-            ax.set_axis_off()
-            continue
+    fig = plt.figure(figsize=(4 * columns, 3.6 * rows), layout="constrained")
+    for k in range(count):
+        ax = _axes(fig, rows, columns, k + 1, ref.shape[1] == 3)
+        drawn = []
         for g in shapes:
             base = g["position"][0]
             moved = base + amplitude * g["mode_displacement"][k]
-            ax.plot(base[:, 0], base[:, 1], "k--", lw=0.8)
-            ax.plot(moved[:, 0], moved[:, 1], color="C0")
-        ax.set_aspect("equal")
+            ax.plot(*base.T, "k--", lw=0.8)
+            ax.plot(*moved.T, color="C0")
+            drawn += [base, moved]
+        _frame_shape(ax, np.vstack(drawn))
         ax.set_title(f"mode {k + 1}: {frequency[k]:.4g} Hz")
     fig.suptitle(f"{title}: mode shapes (dashed: the state they are about)")
     fig.savefig(path, dpi=120)

@@ -16,9 +16,11 @@ import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+import numpy as np
+
 from ancf.analysis import DynamicAnalysis, ModalAnalysis, StaticAnalysis
 from ancf.elements import ELEMENT_TYPES
-from ancf.errors import ModelError
+from ancf.errors import ModelError, ObjectivityWarning
 from ancf.initial import rigid_velocity
 from ancf.io.results import Results
 from ancf.mesh import GeometryWarning, build_mesh
@@ -192,11 +194,16 @@ def _count(value) -> int:
     return value
 
 
-def _pair(value) -> tuple[float, float]:
-    if not isinstance(value, list) or len(value) != 2:
-        raise _Invalid(f"must be a pair of numbers [x, y], got {_describe(value)}")
-    x, y = (_number(v) for v in value)
-    return (x, y)
+def _vector(dimension: int):
+    """The check of a point or vector of the structure's dimension: [x, y] or [x, y, z]."""
+    shape = "a pair of numbers [x, y]" if dimension == 2 else "three numbers [x, y, z]"
+
+    def check(value) -> tuple[float, ...]:
+        if not isinstance(value, list) or len(value) != dimension:
+            raise _Invalid(f"must be {shape} (the model's dimension is {dimension}), got {_describe(value)}")
+        return tuple(_number(v) for v in value)
+
+    return check
 
 
 def _finite_numbers(value) -> list[float]:
@@ -225,6 +232,16 @@ def _at_most(limit: int, why: str):
 
 _load_steps = _at_most(MAX_LOAD_STEPS, "each is a Newton solve")
 _iterations = _at_most(MAX_ITERATIONS, "Newton converges in a few iterations or not at all")
+
+
+def _one_of_numbers(*choices):
+    def check(value):
+        value = _integer(value)
+        if value not in choices:
+            raise _Invalid(f"must be one of {', '.join(map(str, choices))}, got {value}")
+        return value
+
+    return check
 
 
 def _one_of(*choices):
@@ -292,9 +309,13 @@ def _section(t: _Table) -> Section:
     return section
 
 
-def _member_end(t: _Table, start: tuple[float, float]) -> tuple[float, float]:
-    """The end point: `end`, or `length` and `angle` (degrees from +x, counter-clockwise)."""
-    end = t.get("end", _pair)
+def _member_end(t: _Table, start: tuple[float, ...]) -> tuple[float, ...]:
+    """The end point: `end`, or in the plane `length` and `angle` (degrees from +x, counter-clockwise)."""
+    end = t.get("end", _vector(len(start)))
+    if len(start) == 3:
+        if end is None:
+            raise t.error(None, "give end = [x, y, z] (length and angle are for planar models)")
+        return end
     length, angle = t.get("length", _positive), t.get("angle", _finite)
     if end is not None and length is None and angle is None:
         return end
@@ -313,7 +334,7 @@ def _boolean(value) -> bool:
 def _add_member(structure: Structure, t: _Table, sections: dict, materials: dict) -> None:
     t.allow("name", "start", "end", "length", "angle", "section", "material", "elements", "kind", "lumped_mass")
     name = t.get("name", _name, _REQUIRED)
-    start = t.get("start", _pair, _REQUIRED)
+    start = t.get("start", _vector(structure.dimension), _REQUIRED)
     end = _member_end(t, start)
     refs = {}
     for key, table in (("section", sections), ("material", materials)):
@@ -360,7 +381,8 @@ def _time_function(t: _Table, key: str) -> TimeFunction | None:
 
 def _add_loads(structure: Structure, loads: _Table) -> None:
     loads.allow("gravity", "gravity_amplitude", "point", "distributed", "moment")
-    gravity = loads.get("gravity", _pair)
+    vector = _vector(structure.dimension)
+    gravity = loads.get("gravity", vector)
     gravity_amplitude = _time_function(loads, "gravity_amplitude")
     if gravity is None and gravity_amplitude is not None:
         raise loads.error("gravity_amplitude", "an amplitude without gravity = [gx, gy]")
@@ -368,16 +390,17 @@ def _add_loads(structure: Structure, loads: _Table) -> None:
         _wrapped(loads, "gravity", structure.set_gravity, gravity, gravity_amplitude)
     for t in loads.tables("point"):
         t.allow("point", "force", "amplitude")
-        point, force = t.get("point", _pair, _REQUIRED), t.get("force", _pair, _REQUIRED)
+        point, force = t.get("point", vector, _REQUIRED), t.get("force", vector, _REQUIRED)
         _wrapped(t, None, structure.add_point_load, point, force, _time_function(t, "amplitude"))
     for t in loads.tables("distributed"):
         t.allow("member", "force_per_length", "amplitude")
-        member, force = t.get("member", _string, _REQUIRED), t.get("force_per_length", _pair, _REQUIRED)
+        member, force = t.get("member", _string, _REQUIRED), t.get("force_per_length", vector, _REQUIRED)
         _wrapped(t, "member", structure.member, member)
         _wrapped(t, None, structure.add_distributed_load, member, force, _time_function(t, "amplitude"))
     for t in loads.tables("moment"):
         t.allow("point", "moment", "amplitude", "member")
-        point, moment = t.get("point", _pair, _REQUIRED), t.get("moment", _finite, _REQUIRED)
+        moment_value = _finite if structure.dimension == 2 else vector
+        point, moment = t.get("point", vector, _REQUIRED), t.get("moment", moment_value, _REQUIRED)
         member = t.get("member", _string)
         if member is not None:
             _wrapped(t, "member", structure.member, member)
@@ -386,7 +409,7 @@ def _add_loads(structure: Structure, loads: _Table) -> None:
 
 def _add_drive(structure: Structure, t: _Table) -> None:
     t.allow("point", "kind", "x", "y", "angle")
-    point, kind = t.get("point", _pair, _REQUIRED), t.get("kind", _string, "clamped")
+    point, kind = t.get("point", _vector(structure.dimension), _REQUIRED), t.get("kind", _string, "clamped")
     motion = {key: _time_function(t, key) for key in ("x", "y", "angle")}
     _wrapped(t, None, structure.add_drive, point, kind, **motion)
 
@@ -399,12 +422,12 @@ def _fill(structure: Structure, root: _Table) -> Structure:
         _add_member(structure, t, sections, materials)
     for t in root.tables("joints"):
         t.allow("point", "method", "members")
-        point, method = t.get("point", _pair, _REQUIRED), t.get("method", _string, _REQUIRED)
+        point, method = t.get("point", _vector(structure.dimension), _REQUIRED), t.get("method", _string, _REQUIRED)
         members = t.get("members", _strings)
         _wrapped(t, None, structure.add_joint, point, method, members)
     for t in root.tables("supports"):
         t.allow("point", "kind")
-        point, kind = t.get("point", _pair, _REQUIRED), t.get("kind", _string, _REQUIRED)
+        point, kind = t.get("point", _vector(structure.dimension), _REQUIRED), t.get("kind", _string, _REQUIRED)
         _wrapped(t, None, structure.add_support, point, kind)
     for t in root.tables("drives"):
         _add_drive(structure, t)
@@ -474,10 +497,14 @@ def _system(file: Path, structure: Structure, integration: str) -> System:
     a warning about the geometry the file's name."""
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", GeometryWarning)
+        warnings.simplefilter("always", ObjectivityWarning)
         try:
             system = System(structure, integration)
         except ModelError as err:
             raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
+    for w in caught:
+        if issubclass(w.category, ObjectivityWarning):  # a model file's results must not depend on its orientation
+            raise ModelError(f"{file}: {w.message} (a model file refuses it; the Python API warns)")
     for w in caught:
         message = f"{file}: {w.message}" if issubclass(w.category, GeometryWarning) else w.message
         warnings.warn_explicit(message, w.category, w.filename, w.lineno)
@@ -627,13 +654,15 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
     )
     integrator = _wrapped(t, "rho_inf", GeneralizedAlpha, rho_inf=rho_inf)
     start = t.get("start", _one_of(*DynamicAnalysis.STARTS), "rest")
-    velocity, about = t.get("velocity", _pair, (0.0, 0.0)), t.get("about", _pair, (0.0, 0.0))
-    angular_velocity = t.get("angular_velocity", _finite, 0.0)
+    d = system.structure.dimension
+    zero = (0.0,) * d
+    velocity, about = t.get("velocity", _vector(d), zero), t.get("about", _vector(d), zero)
+    angular_velocity = t.get("angular_velocity", _finite if d == 2 else _vector(d), 0.0 if d == 2 else zero)
     try:  # the supports may forbid the motion: say so now, not after the static start
-        if velocity != (0.0, 0.0) or angular_velocity != 0.0:
+        if velocity != zero or np.any(angular_velocity):
             rigid_velocity(system, velocity, angular_velocity, about)
     except ValueError as err:
-        key = "velocity" if velocity != (0.0, 0.0) else "angular_velocity"
+        key = "velocity" if velocity != zero else "angular_velocity"
         raise t.error(key, str(err).removeprefix("rigid_velocity: ")) from None
     output_times = _output_times(t, t_end, step, system.N)
     return DynamicAnalysis(
@@ -657,12 +686,14 @@ def read_model(path) -> Model:
     root = _Table(data, "", path)
     root.allow("model", "materials", "sections", "members", "joints", "supports", "drives", "loads", "analysis")
     model = root.table("model")
-    model.allow("name", "description", "integration", "joint_method")
+    model.allow("name", "description", "integration", "joint_method", "dimension")
     name = model.get("name", _line, path.stem)
     description = model.get("description", _text, "")
-    integration = model.get("integration", _one_of(*ELEMENT_TYPES[("beam", 2)].integrations), "lobatto")
+    dimension = model.get("dimension", _one_of_numbers(2, 3), 2)
+    integration = model.get("integration", _one_of(*ELEMENT_TYPES[("beam", dimension)].integrations), "lobatto")
     joint_method = model.get("joint_method", _string, Structure.joint_method)
-    structure = _fill(_wrapped(model, "joint_method", Structure, joint_method=joint_method), root)
+    structure = _wrapped(model, "joint_method", Structure, joint_method=joint_method, dimension=dimension)
+    structure = _fill(structure, root)
     _check_size(root.tables("members"), structure)
     system = _system(path, structure, integration)
     _check_joint_entries(root.tables("joints"), system)

@@ -2,7 +2,7 @@
 
 shape.pvd: each member is one polyline through the deformed positions of its sample points (the
 element ends and the axial rule's points, where the axial strain is meaningful); point data are
-strain, axial_force, curvature, moment and displacement, cell data the member index (the order
+strain, axial_force, curvature, moment (vectors in space) and displacement, cell data the member index (the order
 of the members in the model file). joints.pvd: one vertex per member end at a joint, with the
 force-balance joint strain (the one to use), the kinematic one, the axial force and the moment.
 modes.pvd (modal analyses): one file per mode, the mode number as its time step, with the mode's
@@ -41,8 +41,14 @@ def _document(time: float, piece: str) -> str:
     )
 
 
-def _xyz(xy: np.ndarray) -> np.ndarray:
-    return np.column_stack([xy, np.zeros(len(xy))])
+def _xyz(points: np.ndarray) -> np.ndarray:
+    """Points (p, 2) of the plane at z = 0, or points (p, 3) in space as they are."""
+    return points if points.shape[1] == 3 else np.column_stack([points, np.zeros(len(points))])
+
+
+def _field(name: str, values: np.ndarray) -> str:
+    """A point field: numbers (p,), or vectors (p, 3) (the curvature and moment in space)."""
+    return _array(name, values, components=1 if values.ndim == 1 else values.shape[-1])
 
 
 def _polylines(position: np.ndarray, counts: list[int], point_data: str) -> str:
@@ -65,7 +71,7 @@ def _shape(results: Results, i: int) -> str:
     values = [results.members[m.name] for m in members]
     position = np.vstack([v.position[i] for v in values])
     reference = np.vstack([results.reference_position(m.name, v.s) for m, v in zip(members, values)])
-    fields = "".join(_array(name, np.concatenate([getattr(v, name)[i] for v in values])) for name in POINT_FIELDS)
+    fields = "".join(_field(name, np.concatenate([getattr(v, name)[i] for v in values])) for name in POINT_FIELDS)
     displacement = _array("displacement", _xyz(position - reference), components=3)
     point_data = f'<PointData Scalars="strain" Vectors="displacement">{fields}{displacement}</PointData>'
     return _polylines(position, [len(v.s) for v in values], point_data)
@@ -88,11 +94,10 @@ def _joints(results: Results, i: int) -> str:
     table, system = results.sides, results.system
     ends = [end for joint in system.cmap.joints for end in joint.ends]
     names = [m.name for m in system.structure.members]
-    position = np.array([results.members[names[e.member]].position[i, 0 if e.at_start else -1] for e in ends]).reshape(
-        -1, 2
-    )
+    at_ends = [results.members[names[e.member]].position[i, 0 if e.at_start else -1] for e in ends]
+    position = np.array(at_ends).reshape(-1, system.structure.dimension)
     n = len(position)
-    fields = "".join(_array(name, getattr(table, name)[i]) for name in JOINT_FIELDS)
+    fields = "".join(_field(name, getattr(table, name)[i]) for name in JOINT_FIELDS)
     member = np.array([names.index(m) for m in table.member], dtype=np.int64)
     return (
         f'<Piece NumberOfPoints="{n}" NumberOfVerts="{n}" NumberOfLines="0" NumberOfStrips="0" NumberOfPolys="0">\n'
