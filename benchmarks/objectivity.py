@@ -104,9 +104,8 @@ def rotations(angles) -> None:
 def spins(rate: float, h: float) -> None:
     t_end = 0.25 * 2 * math.pi / rate
     print(f"\nrigid spin at {rate} rad/s for a quarter turn (h = {h} s): largest strain energy [J] and joint strain")
-    print(
-        f"{'structure':<22} {'axis':<8} {'U transformation':>17} {'U constraint':>13} {'eps_j transf.':>14} {'eps_j constr.':>14}"
-    )
+    columns = ("U transformation", "U constraint", "eps_j transf.", "eps_j constr.")
+    print(f"{'structure':<22} {'axis':<8} " + " ".join(f"{c:>17}" for c in columns))
     for name, build in STRUCTURES.items():
         for axis, direction in AXES.items():
             unit = np.asarray(direction) / np.linalg.norm(direction)
@@ -120,7 +119,7 @@ def spins(rate: float, h: float) -> None:
                 )
                 row[method] = (tr.strain.max(), strain)
             T, C = row["transformation"], row["constraint"]
-            print(f"{name:<22} {axis:<8} {T[0]:17.3e} {C[0]:13.3e} {T[1]:14.3e} {C[1]:14.3e}")
+            print(f"{name:<22} {axis:<8} " + " ".join(f"{x:17.3e}" for x in (T[0], C[0], T[1], C[1])))
 
 
 def main(argv=None) -> int:
