@@ -167,3 +167,66 @@ def test_a_spinning_structure_moves_alike_in_every_orientation_with_method_c():
     np.testing.assert_allclose(turned.kinetic, first.kinetic, rtol=1e-12)
     assert np.abs(first.total_energy - first.total_energy[0]).max() < (rate * h) ** 2 * T0
     assert max(np.abs(first.constraint_residual).max(), np.abs(turned.constraint_residual).max()) < 1e-12
+
+
+def rolled_up(axis, elements: int = 16) -> tuple[ancf.System, np.ndarray]:
+    """A clamped cantilever of 1 m along x under a tip moment 2 pi EI / L about `axis` (normal to it)."""
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    s = ancf.Structure(dimension=3)
+    s.add_member("c", (0, 0, 0), (1, 0, 0), elements=elements, **STEEL)
+    s.add_support((0, 0, 0), "clamped")
+    s.add_moment((1, 0, 0), tuple(2 * math.pi * EI * a))
+    system = ancf.System(s)
+    return system, ancf.solve_static(system, load_steps=20).q
+
+
+def test_a_tip_moment_rolls_a_cable_into_a_circle_in_the_plane_normal_to_it():
+    """The moment 2 pi EI / L rolls the cantilever up into one circle (the tip back at the clamp),
+    about z as in the planar run (the same curvature to round-off) and about an oblique axis
+    (the circle in the plane normal to it, the same curvature)."""
+    planar = ancf.Structure()
+    planar.add_member("c", (0, 0), (1, 0), elements=16, **STEEL)
+    planar.add_support((0, 0), "clamped")
+    planar.add_moment((1, 0), 2 * math.pi * EI)
+    planar_system = ancf.System(planar)
+    q = ancf.solve_static(planar_system, load_steps=20).q
+    s = np.linspace(0, 1, 17)
+    expected = ancf.member_values(planar_system, q, "c", s).curvature
+    for axis in ((0, 0, 1), (0, 1, 1)):
+        system, q = rolled_up(axis)
+        values = ancf.member_values(system, q, "c", s)
+        np.testing.assert_allclose(np.linalg.norm(values.curvature, axis=-1), expected, rtol=1e-7)
+        assert np.abs(values.position @ np.asarray(axis)).max() < 1e-9  # in the plane normal to the axis
+    # the tip's gap from the clamp: the discretization error, falling with the fourth power of the element length
+    gaps = [np.linalg.norm(ancf.point_position(*rolled_up((0, 1, 1), n), (1, 0, 0))) for n in (16, 32)]
+    assert gaps[0] < 3e-4 and 12 < gaps[0] / gaps[1] < 20
+
+
+def test_a_moment_in_space_acts_on_the_slope_through_m_cross_t():
+    """The generalized force of a moment M on a slope r' is M x r' / |r'|^2 (its virtual work
+    M . (t x delta t)), at a deformed state."""
+    system, _ = rolled_up((0, 1, 1), elements=2)
+    rng = np.random.default_rng(3)
+    q = system.q0 + 0.1 * rng.normal(size=system.n)
+    R = {}
+    for factor in (0.0, 1.0):
+        R[factor] = np.zeros(system.N)
+        evaluate(
+            system.equations(), q, q, np.zeros(system.m), 1.0, 0.0, factor, 0.0, R[factor], R[factor][:0], False, False
+        )
+    tip = system.mesh.find_nodes((1, 0, 0))[0]
+    slope_block = system.cmap.orientation_block(tip)
+    dofs = system.cmap.dofs[slope_block, :3]
+    r = system.cmap.values(q, [slope_block])[0, :3]
+    M = np.array(system.structure.moments[0].moment)
+    Q = np.cross(M, r) / (r @ r)  # (the difference of two residuals: round-off of the elastic forces in it)
+    np.testing.assert_allclose(R[0.0][dofs] - R[1.0][dofs], Q, rtol=0, atol=1e-12 * np.abs(Q).max())
+
+
+def test_a_moment_along_a_cables_axis_is_told_to_do_no_work():
+    s = ancf.Structure(dimension=3)
+    s.add_member("c", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
+    s.add_support((0, 0, 0), "clamped")
+    s.add_moment((1, 0, 0), (3.0, 4.0, 0.0))
+    with pytest.warns(UserWarning, match=r"part 3 N m along the member's axis does no work"):
+        ancf.System(s)

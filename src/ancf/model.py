@@ -259,11 +259,11 @@ class DistributedLoad:
 
 @dataclass(frozen=True)
 class MomentLoad:
-    """A concentrated moment [N m] (counterclockwise positive) at a node of a beam, times its
-    amplitude; `member` names the beam it acts on where members meet in a hinge."""
+    """A concentrated moment [N m] at a node of a beam (in the plane counterclockwise positive, in
+    space a vector), times its amplitude; `member` names the beam it acts on where members meet in a hinge."""
 
     point: tuple[float, ...]
-    moment: float
+    moment: float | tuple[float, ...]  # in space a vector
     amplitude: TimeFunction | None = None
     member: str | None = None
 
@@ -418,11 +418,15 @@ class Structure:
         self.distributed_loads.append(load)
         return load
 
-    def add_moment(self, point, moment: float, amplitude: TimeFunction | None = None, member=None) -> MomentLoad:
-        """A concentrated moment [N m] (counterclockwise positive) at a beam node, times amplitude(t)."""
+    def add_moment(self, point, moment, amplitude: TimeFunction | None = None, member=None) -> MomentLoad:
+        """A concentrated moment [N m] at a beam node, times amplitude(t): in the plane a number
+        (counterclockwise positive), in space a vector (mx, my, mz)."""
         point = _vector(point, "moment position", self.dimension)
         where = f"moment at {point}"
-        value = finite_number(moment, f"{where}: the moment")
+        if self.dimension == 2:
+            value = finite_number(moment, f"{where}: the moment")
+        else:
+            value = _vector(moment, f"{where}: the moment", self.dimension)
         load = MomentLoad(point, value, _amplitude(amplitude, where), None if member is None else str(member))
         self.moments.append(load)
         return load

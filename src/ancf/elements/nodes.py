@@ -22,6 +22,7 @@ from ancf import geometry
 from ancf.constraints.slope_angle import SlopeAngle
 from ancf.constraints.slope_directions import SlopeDirections
 from ancf.loads.moments import PlanarMoments
+from ancf.loads.space_moments import SpaceMoments
 
 
 @dataclass(frozen=True)
@@ -155,6 +156,7 @@ POINT_SLOPE_3D = NodeType(
     3,
     (Block("r", 3, "position"), Block("r_s", 3, "slope", vectors=1)),
     rigid_joint=SlopeDirections,
+    moments=SpaceMoments,
 )
 """A point in space with its slope r' = dr/ds: a node of the gradient-deficient beam in space (the cable)."""
 

@@ -61,7 +61,9 @@ class Results:
     sides: JointSideTable = field(init=False)  # every joint side, values (k, j)
     mode_displacements: dict[str, np.ndarray] = field(init=False)  # at the shape's points, (modes, p, 2)
     amplitudes: dict[str, np.ndarray] = field(init=False)  # (k,) of every load with one, by its model-file key
-    applied_moments: np.ndarray = field(init=False)  # (k, moment loads) [N m], amplitudes included
+    applied_moments: np.ndarray = field(
+        init=False
+    )  # (k, moment loads) [N m], amplitudes included ((k, loads, 3) in space)
     drive_force: np.ndarray = field(init=False)  # (k, drives, 2) [N]: each drive's reaction on the structure
     drive_moment: np.ndarray = field(init=False)  # (k, drives) [N m]: the moment it applies (0: pinned)
 
@@ -89,9 +91,10 @@ class Results:
             keyed += [(f"loads.{key}[{i}]", load.amplitude) for i, load in enumerate(loads)]
         keyed += [(f"loads.moment[{i}]", load.amplitude) for i, load in enumerate(structure.moments)]
         self.amplitudes = {key: f(t)[0] for key, f in keyed if f is not None}
-        self.applied_moments = np.zeros((len(t), len(structure.moments)))
+        self.applied_moments = np.zeros((len(t), len(structure.moments)) + (() if s.structure.dimension == 2 else (3,)))
         for j, m in enumerate(structure.moments):
-            self.applied_moments[:, j] = m.moment * (1.0 if m.amplitude is None else m.amplitude(t)[0])
+            amplitude = np.ones(len(t)) if m.amplitude is None else m.amplitude(t)[0]
+            self.applied_moments[:, j] = np.multiply.outer(amplitude, m.moment)
         self.drive_force, self.drive_moment = drive_reactions(s, self.q, self.lam)
 
     def _mode_displacements(self) -> dict[str, np.ndarray]:
@@ -203,12 +206,16 @@ def drive_reactions(system: System, q: np.ndarray, lam: np.ndarray) -> tuple[np.
     return force, moment
 
 
+def _coordinates(point) -> dict[str, float]:
+    """A point's coordinates under the keys x, y (and z in space)."""
+    return {axis: float(x) for axis, x in zip("xyz", point)}
+
+
 def _joint_sides_json(table: JointSideTable, i: int) -> list[dict]:
     return [
         {
             "joint": d.joint,
-            "x": d.xy[0],
-            "y": d.xy[1],
+            **_coordinates(d.xy),
             "method": d.method,
             "member": d.member,
             "end": d.end,
@@ -231,13 +238,12 @@ def _output_json(results: Results, i: int) -> dict:
         "energy": {name: float(getattr(results, name)[i]) for name in ("kinetic", "strain", "potential", "work")},
         "load_amplitudes": {key: float(a[i]) for key, a in results.amplitudes.items()},
         "moments": [
-            {"x": m.point[0], "y": m.point[1], "moment": float(results.applied_moments[i, j])}
+            {**_coordinates(m.point), "moment": results.applied_moments[i, j].tolist()}
             for j, m in enumerate(structure.moments)
         ],
         "drives": [
             {
-                "x": d.point[0],
-                "y": d.point[1],
+                **_coordinates(d.point),
                 "force": results.drive_force[i, j].tolist(),
                 "moment": float(results.drive_moment[i, j]),
             }  # fmt: skip

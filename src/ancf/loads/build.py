@@ -1,6 +1,8 @@
 """The structure's loads on a system's reduced coordinates: forces grouped by amplitude, and the
 moments of each node type's moment kind."""
 
+import warnings
+
 import numpy as np
 
 from ancf.errors import ModelError
@@ -88,4 +90,19 @@ def _moment(system, load, function: int) -> tuple[type, MomentRow]:
     if len(blocks) > 1 and load.member is None and system.is_hinge(load.point):
         names = sorted({members[mesh.node_member[i]].name for i in nodes})
         raise ModelError(f"{where}: the members {names} meet in a hinge there: name the one it acts on (member = ...)")
-    return cmap.node_type[nodes[0]].moments, MomentRow(load.moment, function, blocks[0])
+    node_type = cmap.node_type[nodes[0]]
+    if node_type.dimension == 3:
+        _tell_axial_part(load, cmap.values(system.q0, [blocks[0]])[0, :3], where)
+    return node_type.moments, MomentRow(load.moment, function, blocks[0])
+
+
+def _tell_axial_part(load, slope: np.ndarray, where: str) -> None:
+    """Warn of a moment's part along a cable's axis at the reference: it does no work (no torsion)."""
+    M = np.asarray(load.moment, dtype=float)
+    axial = abs(M @ slope) / np.linalg.norm(slope)
+    if axial > 1e-9 * np.linalg.norm(M):
+        warnings.warn(
+            f"{where}: its part {axial:.4g} N m along the member's axis does no work (a cable carries no "
+            "torsion); only the part normal to the axis turns it",
+            stacklevel=4,
+        )

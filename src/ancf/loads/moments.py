@@ -17,9 +17,10 @@ from ancf.time_functions import TimeFunctions, evaluate_function
 
 @dataclass(frozen=True)
 class MomentRow:
-    """A moment [N m] on the slope `block`, times the amplitude `function` (a row of the loads' functions)."""
+    """A moment [N m] on the slope `block`, times the amplitude `function` (a row of the loads' functions):
+    a number in the plane, a vector in space."""
 
-    value: float
+    value: float | tuple[float, ...]
     function: int
     block: int
 
