@@ -230,3 +230,18 @@ def test_a_moment_along_a_cables_axis_is_told_to_do_no_work():
     s.add_moment((1, 0, 0), (3.0, 4.0, 0.0))
     with pytest.warns(UserWarning, match=r"part 3 N m along the member's axis does no work"):
         ancf.System(s)
+
+
+def test_method_c_at_a_collinear_joint_in_space_is_refused_with_the_way_out():
+    s = ancf.Structure(dimension=3, joint_method="constraint")
+    s.add_member("a", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
+    s.add_member("b", (1, 0, 0), (2, 0, 0), elements=2, **STEEL)
+    with pytest.raises(ancf.ModelError, match=r"joint at \(1.0, 0.0, 0.0\).*one line.*use method T"):
+        ancf.System(s)
+
+
+def test_rigid_velocity_says_why_method_t_cannot_spin_out_of_the_joints_plane():
+    system = system_of(l_frame("transformation"))
+    ancf.rigid_velocity(system, angular_velocity=(0, 0, 1.0))  # about the joint's normal: fine
+    with pytest.raises(ValueError, match=r"joint at \(1, 0, 0\) cannot turn this way: method T"):
+        ancf.rigid_velocity(system, angular_velocity=(1.0, 0, 0))

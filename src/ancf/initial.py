@@ -35,10 +35,16 @@ def rigid_velocity(system: System, velocity=None, angular_velocity=0.0, about=No
     v = scipy.sparse.linalg.spsolve((B.T @ B).tocsc(), B.T @ target)
     miss = np.abs(B @ v - target)
     if miss.max(initial=0.0) > 1e-9 * (1.0 + np.abs(target).max(initial=0.0)):
-        where = ", ".join(f"{x:g}" for x in system.mesh.node_position[cmap.block_node[int(np.argmax(miss)) // width]])
+        block = int(np.argmax(miss)) // width
+        where = ", ".join(f"{x:g}" for x in system.mesh.node_position[cmap.block_node[block]])
+        if (cmap.dofs[block, : cmap.block_type[block].size] < 0).any():
+            raise ValueError(
+                f"rigid_velocity: the supports keep the structure from this rigid motion (it would move the "
+                f"fixed coordinates at ({where}))"
+            )
         raise ValueError(
-            f"rigid_velocity: the supports keep the structure from this rigid motion (it would move the "
-            f"fixed coordinates at ({where}))"
+            f"rigid_velocity: the joint at ({where}) cannot turn this way: method T's map of its slope "
+            "(a constant rotation) follows rotations about the normal of the members' plane only"
         )
     return v
 

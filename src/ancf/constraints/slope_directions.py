@@ -77,7 +77,11 @@ class SlopeDirections(NamedTuple):
         spread = [np.linalg.norm(np.cross(d[0], x)) for x in d]
         k = int(np.argmax(spread))
         if spread[k] <= COLLINEAR:
-            raise ModelError(f"{where}: the members are collinear; method C in space needs a kink here")
+            raise ModelError(
+                f"{where}: the members lie on one line, where method C in space is not available (two "
+                "equations cannot keep slopes parallel in every direction); use method T ('transformation') "
+                "at this joint: at a collinear joint it is objective"
+            )
         label = f"slope constraint of {where}"
         rows = [SlopeDirectionRow(ANGLE, (blocks[0], blocks[k]), float(d[0] @ d[k]), label)]
         normal = np.cross(d[0], d[k])
