@@ -8,6 +8,7 @@ nav:
   - Overview: index.md
   - Choosing a joint method: joint-methods.md
   - Theory: theory.md
+  - Structures in space: space.md
   - Model files and outputs: model-file.md
   - The reference study: paper.md
   - Parameter studies: sweep.md
