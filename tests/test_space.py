@@ -245,3 +245,49 @@ def test_rigid_velocity_says_why_method_t_cannot_spin_out_of_the_joints_plane():
     ancf.rigid_velocity(system, angular_velocity=(0, 0, 1.0))  # about the joint's normal: fine
     with pytest.raises(ValueError, match=r"joint at \(1, 0, 0\) cannot turn this way: method T"):
         ancf.rigid_velocity(system, angular_velocity=(1.0, 0, 0))
+
+
+FEET = [(1.0, 0.0, 0.0), (-0.5, math.sqrt(3) / 2, 0.0), (-0.4, -0.9, 0.1)]
+TOP = (0.1, 0.05, 1.5)
+
+
+def tripod(kinds: tuple[str, ...]) -> ancf.Structure:
+    """Three legs of the given kinds ("bar" or "beam") from pinned feet to a common top, rigid there (method C)."""
+    s = ancf.Structure(dimension=3, joint_method="constraint")
+    for i, (foot, kind) in enumerate(zip(FEET, kinds)):
+        s.add_member(f"leg{i}", foot, TOP, elements=1 if kind == "bar" else 4, kind=kind, **STEEL)
+        s.add_support(foot, "pinned")
+    return s
+
+
+def truss_displacement(structure: ancf.Structure, force) -> np.ndarray:
+    """The top's displacement under a small force by linear truss theory: K = sum EA / L n n^T."""
+    K = np.zeros((3, 3))
+    for m in structure.members:
+        n = (np.array(m.end) - np.array(m.start)) / m.length
+        K += m.EA / m.length * np.outer(n, n)
+    return np.linalg.solve(K, force)
+
+
+def tripod_error(kinds, load: float) -> float:
+    """The top's displacement against linear truss theory under load times an oblique force, relative."""
+    force = load * np.array([30.0, -20.0, -100.0])
+    s = tripod(kinds)
+    s.add_point_load(TOP, tuple(force))
+    system = ancf.System(s)
+    q = ancf.solve_static(system, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+    expected = truss_displacement(s, force)
+    return np.abs(ancf.point_position(system, q, TOP) - np.array(TOP) - expected).max() / np.abs(expected).max()
+
+
+def test_a_tripod_of_bars_in_space_moves_as_its_truss():
+    """Three bars from pinned feet to a common top, under an oblique load: the top moves as linear
+    truss theory says, but for the geometric nonlinearity, which falls in proportion to the load."""
+    errors = [tripod_error(("bar",) * 3, load) for load in (1.0, 0.1)]
+    assert errors[0] < 2e-5 and 9 < errors[0] / errors[1] < 11
+
+
+def test_beams_and_a_bar_meet_at_a_rigid_top_in_space():
+    """Two beams and a bar at one top (the beams joined rigidly by method C, the bar by its position):
+    the truss's displacement, within the beams' bending at the rigid top and the nonlinearity."""
+    assert tripod_error(("beam", "beam", "bar"), 1.0) < 3e-5

@@ -1,13 +1,18 @@
 """The element types: each a module with its declaration and kernels, registered here by the kind
 a member names ("beam", "bar") and the dimension of the structure."""
 
-from ancf.elements.bar2d import BAR2D
+from ancf.elements.bar import BAR2D, BAR3D
 from ancf.elements.base import ElementType
 from ancf.elements.cable2d import CABLE2D
 from ancf.elements.cable3d import CABLE3D
 from ancf.errors import ModelError
 
-ELEMENT_TYPES: dict[tuple[str, int], ElementType] = {("beam", 2): CABLE2D, ("bar", 2): BAR2D, ("beam", 3): CABLE3D}
+ELEMENT_TYPES: dict[tuple[str, int], ElementType] = {
+    ("beam", 2): CABLE2D,
+    ("bar", 2): BAR2D,
+    ("beam", 3): CABLE3D,
+    ("bar", 3): BAR3D,
+}
 MEMBER_KINDS = tuple(dict.fromkeys(kind for kind, _ in ELEMENT_TYPES))
 
 
