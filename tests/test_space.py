@@ -63,7 +63,9 @@ def spurious(system: ancf.System, q: np.ndarray) -> tuple[float, float, float]:
 
 
 @pytest.mark.filterwarnings("ignore::ancf.errors.ObjectivityWarning")  # the motion stays in the joint's plane
-@pytest.mark.parametrize("case", ["folded transformation", "folded constraint", "stepped transformation"])
+@pytest.mark.parametrize(
+    "case", ["folded transformation", "folded constraint", "stepped transformation", "stepped constraint"]
+)
 def test_a_planar_case_in_any_plane_of_space_gives_the_planar_joint_strains(case):
     """The study's beams as 3D cables, in the x-y plane and in an oblique plane with gravity turned
     alike: the same motion and joint strains as the planar run, to round-off (Newton converged
@@ -77,10 +79,12 @@ def test_a_planar_case_in_any_plane_of_space_gives_the_planar_joint_strains(case
     expected = [s.force_strain for s in ancf.joint_sides(reference, trajectory.q[-1], trajectory.a[-1], 0.1)]
     for turn in (None, R):
         system = ancf.System(planar.in_space(turn, None if turn is None else (0.3, -1.0, 2.0)))
-        assert system.n == reference.n * 3 // 2  # every node: 6 coordinates instead of 4
+        length_ratio = 1 if case == "stepped constraint" else 0  # method C's own coordinate at a collinear joint
+        assert system.n == reference.n * 3 // 2 + length_ratio  # every node: 6 coordinates instead of 4
         moved = ancf.solve_dynamic(system, 0.1, 0.01, newton=newton, output_times=[0.1])
         got = [s.force_strain for s in ancf.joint_sides(system, moved.q[-1], moved.a[-1], 0.1)]
-        np.testing.assert_allclose(got, expected, rtol=1e-9)
+        # a strain is a difference from 1 (|r'|^2 - 1): its round-off is absolute, some 1e-16 per operation
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-14)
         np.testing.assert_allclose(moved.strain, trajectory.strain, rtol=1e-9)
 
 
@@ -232,12 +236,52 @@ def test_a_moment_along_a_cables_axis_is_told_to_do_no_work():
         ancf.System(s)
 
 
-def test_method_c_at_a_collinear_joint_in_space_is_refused_with_the_way_out():
-    s = ancf.Structure(dimension=3, joint_method="constraint")
+def collinear(method: str) -> ancf.Structure:
+    """Three members on one line meeting at two joints, free in space."""
+    s = ancf.Structure(dimension=3, joint_method=method)
     s.add_member("a", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
     s.add_member("b", (1, 0, 0), (2, 0, 0), elements=2, **STEEL)
-    with pytest.raises(ancf.ModelError, match=r"joint at \(1.0, 0.0, 0.0\).*one line.*use method T"):
-        ancf.System(s)
+    s.add_member("c", (3, 0, 0), (2, 0, 0), elements=2, **STEEL)  # against the line's direction
+    return s
+
+
+def tripod_top(method: str) -> ancf.Structure:
+    """Three members meeting at a point out of any common plane, free in space."""
+    s = ancf.Structure(dimension=3, joint_method=method)
+    for i, foot in enumerate([(1, 0, 0), (-0.5, 0.8, 0.1), (-0.3, -0.9, -0.2)]):
+        s.add_member(f"leg{i}", foot, (0, 0, 1), elements=2, **STEEL)
+    return s
+
+
+@pytest.mark.parametrize(
+    "build, rows", [(l_frame, 1), (t_frame, 3), (tripod_top, 3), (collinear, 6)], ids=["L", "T", "tripod", "collinear"]
+)
+def test_method_c_in_space_has_the_right_number_of_equations_of_full_rank_under_any_rotation(build, rows):
+    """2n - 3 independent equations at a joint of n members not all on one line; on one line, three
+    rows and one length ratio per further member (net 2 equations each): the constraint Jacobian
+    keeps full row rank at the reference and after 20 random rigid rotations, with a condition
+    number that does not grow."""
+    system = system_of(build("constraint"))
+    assert system.m == rows
+    rng = np.random.default_rng(5)
+    conditions = []
+    for k in range(21):
+        R = np.eye(3) if k == 0 else rotation_about(rng.normal(size=3), rng.uniform(0, math.pi))
+        C = system.tangent_and_jacobian(ancf.rigid_rotation(system, R), np.zeros(system.m))[1].toarray()
+        singular = np.linalg.svd(C, compute_uv=False)
+        assert singular.min() > 1e-8 * singular.max()
+        conditions.append(singular.max() / singular.min())
+    assert max(conditions) < 1.01 * conditions[0]
+
+
+def test_method_c_keeps_collinear_members_straight_and_free_to_stretch():
+    """The collinear chain, turned rigidly: no strain; stretched member by member along its line
+    (each slope its own length): the constraints still hold, so lengths are free at the joint."""
+    system = system_of(collinear("constraint"))
+    q = ancf.rigid_rotation(system, rotation_about((1, 1, 0), 2.0))
+    U, force, joint_strain = spurious(system, q)
+    assert U < 1e-20 and force < 1e-6 and joint_strain < 1e-14
+    assert system.constraint_violation(q) < 1e-14
 
 
 def test_rigid_velocity_says_why_method_t_cannot_spin_out_of_the_joints_plane():

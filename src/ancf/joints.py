@@ -146,9 +146,25 @@ class _Builder:
         """Block b fixed at `value`: no coordinates, an offset."""
         self.set_block(b, [], np.zeros((len(value), 0)), value)
 
+    def add_block(self, beside: int, value: float, meaning: str) -> int:
+        """A new block of one coordinate of a joint's own (an invariant number: a length ratio),
+        numbered beside block `beside`'s node, of reference value `value`; its index."""
+        (d,) = self.new([value])
+        b = self.block_node.shape[0]
+        self.block_node = np.append(self.block_node, self.block_node[beside])
+        self.block_type = (*self.block_type, Block("joint", 1, meaning, invariant=True))
+        self.dofs = np.vstack([self.dofs, np.full((1, self.dofs.shape[1]), -1)])
+        self.dofs[b, 0] = d
+        self.T = np.concatenate([self.T, np.zeros((1,) + self.T.shape[1:])])
+        self.T[b, 0, 0] = 1.0
+        self.offset = np.vstack([self.offset, np.zeros((1, self.offset.shape[1]))])
+        return b
+
     def numbered(self) -> tuple[np.ndarray, np.ndarray]:
-        """The dofs table renumbered in the order of first use by mesh node, and the new q0."""
-        used = self.dofs[self.dofs >= 0]  # blocks are in mesh-node order
+        """The dofs table renumbered in the order of first use by mesh node (a joint's own
+        coordinates after those of the node they are beside), and the new q0."""
+        by_node = self.dofs[np.argsort(self.block_node, kind="stable")]
+        used = by_node[by_node >= 0]
         _, first = np.unique(used, return_index=True)
         old = used[np.sort(first)]
         new_of_old = -np.ones(len(self.q0), dtype=np.int64)
@@ -188,7 +204,7 @@ def _transformation(b: _Builder, ends: _Orientations) -> list:
 
 def _constraint(b: _Builder, ends: _Orientations) -> list:
     """Method C: own orientations, kept relative to the first member's by the node type's constraint kind."""
-    return ends.node_type.rigid_joint.joint_rows(ends.blocks, ends.frames, ends.label)
+    return ends.node_type.rigid_joint.joint_rows(ends.blocks, ends.frames, ends.label, b.add_block)
 
 
 def _hinge(b: _Builder, ends: _Orientations) -> list:
@@ -294,9 +310,8 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
         kind = supports.get(nodes[0])
         method = methods.get(p)
         if method is not None:
-            if ends is not None:
-                joint_rows = METHODS[method](b, ends)
-                rows += joint_rows if kind != "clamped" else []  # a clamp holds every orientation there
+            if ends is not None and not (kind == "clamped" and method == "constraint"):  # a clamp holds them all
+                rows += METHODS[method](b, ends)
             joints.append(JointInfo(p, tuple(point), method, mesh.point_ends[p]))
         if kind is not None:
             for pos in positions:

@@ -54,9 +54,10 @@ class SlopeAngle(NamedTuple):
         )
 
     @classmethod
-    def joint_rows(cls, blocks: list[int], frames: list[np.ndarray], where: str) -> list[SlopeAngleRow]:
+    def joint_rows(cls, blocks: list[int], frames: list[np.ndarray], where: str, add_coordinate) -> list[SlopeAngleRow]:
         """Method C's rows at a joint: the angle from the first member's slope block to each other's
-        stays that of their axes (frames, d x d, axis first)."""
+        stays that of their axes (frames, d x d, axis first); in the plane no joint needs
+        coordinates of its own (add_coordinate, see SlopeDirections.joint_rows, is not called)."""
         t0 = frames[0][:, 0]
         label = f"slope constraint of {where}"
         return [SlopeAngleRow(blocks[0], b, angle_between(t0, f[:, 0]), label) for b, f in zip(blocks[1:], frames[1:])]

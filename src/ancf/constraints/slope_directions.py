@@ -11,7 +11,9 @@ slope's length, so that only directions count and the members stretch freely at 
 
 `joint_rows` takes the pair of members farthest from collinear as the joint's frame (one ANGLE
 row) and gives every other member the two of its three rows against that pair (ANGLE with a,
-ANGLE with b, TRIPLE) whose gradients span its directions' freedoms best at the reference. The
+ANGLE with b, TRIPLE) whose gradients span its directions' freedoms best at the reference. Where
+all members lie on one line no such pair exists: there the members' slopes are kept parallel by
+the SlopeParallel kind (ancf.constraints.slope_parallel). The
 rows' values, gradients and ranks depend only on the slopes' relative geometry, so a rigid rotation
 of the joint leaves them as they were: the Jacobian stays regular however the joint turns.
 """
@@ -23,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from ancf.constraints import constraint_terms, constraint_work
-from ancf.errors import ModelError
+from ancf.constraints.slope_parallel import SlopeParallelRow
 
 ANGLE, TRIPLE = 0, 1
 COLLINEAR = 1e-6  # |d_a x d_b| below this: the directions are one line
@@ -71,18 +73,21 @@ class SlopeDirections(NamedTuple):
         )
 
     @classmethod
-    def joint_rows(cls, blocks: list[int], frames: list[np.ndarray], where: str) -> list[SlopeDirectionRow]:
-        """Method C's 2n - 3 rows at a joint of n slope blocks on members with these frames (axis first)."""
+    def joint_rows(cls, blocks: list[int], frames: list[np.ndarray], where: str, add_coordinate) -> list:
+        """Method C's rows at a joint of n slope blocks on members with these frames (axis first):
+        2n - 3 ANGLE and TRIPLE rows, or, where all members lie on one line, the SlopeParallel rows
+        of each member against the first, with a length ratio from add_coordinate(block, value,
+        meaning) -> the new block of the joint's own coordinate."""
         d = [f[:, 0] / np.linalg.norm(f[:, 0]) for f in frames]
         spread = [np.linalg.norm(np.cross(d[0], x)) for x in d]
         k = int(np.argmax(spread))
-        if spread[k] <= COLLINEAR:
-            raise ModelError(
-                f"{where}: the members lie on one line, where method C in space is not available (two "
-                "equations cannot keep slopes parallel in every direction); use method T ('transformation') "
-                "at this joint: at a collinear joint it is objective"
-            )
         label = f"slope constraint of {where}"
+        if spread[k] <= COLLINEAR:
+            rows = []
+            for b, x in zip(blocks[1:], d[1:]):
+                mu = add_coordinate(b, float(np.sign(d[0] @ x)), f"length ratio of the slopes at {where}")
+                rows += [SlopeParallelRow(b, blocks[0], mu, c, label) for c in range(3)]
+            return rows
         rows = [SlopeDirectionRow(ANGLE, (blocks[0], blocks[k]), float(d[0] @ d[k]), label)]
         normal = np.cross(d[0], d[k])
         for i in range(1, len(blocks)):

@@ -28,16 +28,19 @@ from ancf.loads.space_moments import SpaceMoments
 @dataclass(frozen=True)
 class Block:
     """A block of a node's coordinates: a position (vectors = 0) or `vectors` vectors of the node's
-    dimension that turn with the material (a slope: 1); `meaning` names it for messages."""
+    dimension that turn with the material (a slope: 1); `meaning` names it for messages. An
+    `invariant` block holds numbers that no rigid motion changes (a joint's own coordinates, such as
+    the length ratio of two collinear slopes); it belongs to no node type."""
 
     name: str
     size: int
     meaning: str
     vectors: int = 0
+    invariant: bool = False
 
     @property
     def is_position(self) -> bool:
-        return self.vectors == 0
+        return self.vectors == 0 and not self.invariant
 
 
 @dataclass(frozen=True)
@@ -91,6 +94,8 @@ class NodeType:
     def rates(self, block: Block, values: np.ndarray, velocity, angular_velocity, about) -> np.ndarray:
         """The rates (k, size) of a block's values (k, size) under the rigid motion v(r) = velocity +
         angular_velocity x (r - about): positions move so, vectors turn."""
+        if block.invariant:
+            return np.zeros_like(values)
         d = self.dimension
         turned = geometry.turned(angular_velocity, values.reshape(values.shape[0], -1, d)).reshape(values.shape)
         if not block.is_position:
@@ -99,6 +104,8 @@ class NodeType:
 
     def rotated(self, block: Block, R: np.ndarray) -> np.ndarray:
         """The map of a block's values under the rigid rotation R about the origin (size x size)."""
+        if block.invariant:
+            return np.eye(block.size)
         return np.kron(np.eye(max(block.vectors, 1)), R)
 
     def clamp_map(self, reference: np.ndarray) -> np.ndarray:

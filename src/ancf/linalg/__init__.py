@@ -62,7 +62,10 @@ def choose_solver(pattern, groups, element_dofs, constraint_dofs, kind: str = "a
     if kind == "auto" and banded.w <= 2 * element_dofs.shape[1]:
         banded.reason = f"a band of half-width {banded.w}, at most twice an element's coordinates"
         return banded
-    sparse = Sparse(pattern, groups) if kind != "banded" else None
+    free = np.zeros(pattern.N, dtype=bool)  # coordinates no element uses: a joint's own
+    free[:n] = True
+    free[element_dofs[element_dofs >= 0]] = False
+    sparse = Sparse(pattern, groups, free) if kind != "banded" else None
     if kind == "banded" or (kind == "auto" and estimated_time(banded) <= estimated_time(sparse)):
         chosen, other = banded, sparse
     else:

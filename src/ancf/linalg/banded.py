@@ -356,7 +356,9 @@ def chain_order(element_dofs: np.ndarray, constraint_dofs: np.ndarray, n: int) -
 
     For a chain of elements this is the natural order, except where members meet: at a method-C
     joint the slopes of the ending member come before the shared position, which keeps the band
-    two narrower. The multipliers stay behind their coordinates so that LDL^T needs no pivoting.
+    two narrower. The multipliers stay behind their coordinates so that LDL^T needs no pivoting,
+    and a coordinate that no element uses (a joint's own, with no stiffness or mass) comes right
+    behind the multipliers that couple it, whose elimination gives it its pivot.
     """
     first = np.full(n, np.inf)
     last = np.full(n, np.inf)
@@ -368,6 +370,16 @@ def chain_order(element_dofs: np.ndarray, constraint_dofs: np.ndarray, n: int) -
     coordinates = np.lexsort((np.arange(n), last, first))  # by first, then last element, then number
     rank = np.empty(n)
     rank[coordinates] = np.arange(n)
-    masked = np.where(constraint_dofs >= 0, rank[np.maximum(constraint_dofs, 0)], -1)
-    after = masked.max(axis=1, initial=-1) + 0.5 if constraint_dofs.size else np.zeros(0)
-    return np.argsort(np.concatenate([rank, after]), kind="stable")
+    free = ~np.isfinite(first)  # used by no element
+    if not free.any():
+        masked = np.where(constraint_dofs >= 0, rank[np.maximum(constraint_dofs, 0)], -1)
+        after = masked.max(axis=1, initial=-1) + 0.5 if constraint_dofs.size else np.zeros(0)
+        return np.argsort(np.concatenate([rank, after]), kind="stable")
+    coupled = np.where(constraint_dofs >= 0, np.maximum(constraint_dofs, 0), 0)
+    element_rank = np.where(free, -1.0, rank)
+    masked = np.where(constraint_dofs >= 0, element_rank[coupled], -1.0)
+    after = masked.max(axis=1, initial=-1) + 0.5
+    behind = np.full(n, -np.inf)  # a free coordinate: just behind the last multiplier that couples it
+    rows = np.broadcast_to(after[:, None], constraint_dofs.shape)
+    np.maximum.at(behind, constraint_dofs[constraint_dofs >= 0], rows[constraint_dofs >= 0] + 0.25)
+    return np.argsort(np.concatenate([np.where(free, behind, rank), after]), kind="stable")

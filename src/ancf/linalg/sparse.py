@@ -71,10 +71,14 @@ class SupernodalFactor(NamedTuple):
     perturbed: np.ndarray  # (1,) int64: pivots replaced by the factorizations so far
 
 
-def nested_dissection(indptr: np.ndarray, indices: np.ndarray, N: int, groups: np.ndarray) -> np.ndarray:
+def nested_dissection(
+    indptr: np.ndarray, indices: np.ndarray, N: int, groups: np.ndarray, last: np.ndarray | None = None
+) -> np.ndarray:
     """A fill-reducing order (order[new] = old) of the unknowns of the symmetric CSR pattern: METIS
     nested dissection of the graph of the groups, weighted by their sizes; each group's unknowns
-    in increasing index, so that its multipliers come after the coordinates they couple."""
+    in increasing index, so that its multipliers come after the coordinates they couple, but the
+    unknowns marked `last` (a joint's own coordinates, which their multipliers give their pivot) at
+    the group's end."""
     labels, group = np.unique(np.asarray(groups), return_inverse=True)
     G = labels.shape[0]
     if G <= 1:
@@ -91,7 +95,9 @@ def nested_dissection(indptr: np.ndarray, indices: np.ndarray, N: int, groups: n
     perm, _ = pymetis.nested_dissection(graph, vweights=np.bincount(group, minlength=G))
     rank = np.empty(G, dtype=np.int64)
     rank[np.asarray(perm, dtype=np.int64)] = np.arange(G)
-    return np.argsort(rank[group], kind="stable").astype(np.int64)
+    if last is None or not last.any():
+        return np.argsort(rank[group], kind="stable").astype(np.int64)
+    return np.lexsort((np.arange(N), last, rank[group])).astype(np.int64)
 
 
 @njit(cache=True)
@@ -756,8 +762,8 @@ class Sparse:
 
     name = "sparse"
 
-    def __init__(self, pattern, groups: np.ndarray):
-        order = nested_dissection(pattern.indptr, pattern.indices, pattern.N, groups)
+    def __init__(self, pattern, groups: np.ndarray, last: np.ndarray | None = None):
+        order = nested_dissection(pattern.indptr, pattern.indices, pattern.N, groups, last)
         self.symbolic = analyze(pattern.indptr, pattern.indices, order)
         self.size = self.symbolic.values.shape[0]
         self.nnz = self.symbolic.nnz
