@@ -595,13 +595,15 @@ def kernel_times(problem: Problem, method: str, size: int, system, traj, t: floa
     """
     try:
         import ancf
-        from ancf.solvers.generalized_alpha import _iteration, _Stepper
+        from ancf.solvers.generalized_alpha import State, _iteration, _Stepper
 
         loops = compiled_loops()
-        st = _Stepper(system, ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON), "auto")
+        integrator, newton = ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON)
+        st = _Stepper(system, integrator, newton, "auto", energy_growth=1e-3)  # (no step is taken: no energy check)
         i = traj.index(t)
         q, a = traj.q[i].copy(), traj.a[i].copy()
-        it = _iteration(st.eq, st.scheme, a, problem.step, st.Ma)
+        start = State(q, traj.v[i], a, a, traj.lam[i])  # (the auxiliary acceleration is not needed here)
+        it = _iteration(st.eq, st.scheme, start, problem.step, t + problem.step, st.Ma)
         lam = traj.lam[i] / it.scale
         state, R, x = st.solver, np.zeros(system.N), np.zeros(system.N)
         factors = (it.scale, it.mass_factor, it.load_factor)
@@ -1079,8 +1081,8 @@ def profile(problem: Problem, sizes, methods) -> dict:
     out = {}
     print()
     print(f"Where ancf's solve_dynamic spends its time, {problem.kind}s. cProfile, one run each, % of the total:")
-    print("  Newton: every step (_Stepper.advance: compiled stretches of steps between output instants, or")
-    print("  _Stepper.step: one step, each with predictor, Newton and energy check); energy: energies of the outputs;")
+    print("  Newton: every step (_Stepper.steps: compiled stretches of steps between output instants, or one step")
+    print("  from Python, each with predictor, Newton and energy check); energy: energies of the outputs;")
     print(
         "  start: the linear solver's choice, consistent initial accelerations and work arrays; driver: the "
         "time-step loop in Python."
@@ -1108,8 +1110,8 @@ def profile(problem: Problem, sizes, methods) -> dict:
 
             total = cum("generalized_alpha.py:solve_dynamic")
             parts = {
-                "Newton": cum("generalized_alpha.py:step") + cum("generalized_alpha.py:advance"),
-                "energy": cum("generalized_alpha.py:energies") + cum("generalized_alpha.py:record"),
+                "Newton": cum("generalized_alpha.py:steps"),  # (_Stepper.step calls it)
+                "energy": cum("generalized_alpha.py:record"),  # (with the energies it calls)
                 "start": cum("generalized_alpha.py:initial_state") + cum("generalized_alpha.py:__init__"),
             }
             parts["driver"] = total - sum(parts.values())

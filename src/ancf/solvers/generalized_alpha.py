@@ -105,6 +105,62 @@ class Scheme(NamedTuple):
     working: bool  # whether anything does work outside the potential (loads with amplitudes, moments, drives)
 
 
+class State(NamedTuple):
+    """The integrator's state at one instant (arrays, compiled or not)."""
+
+    q: np.ndarray  # coordinates
+    v: np.ndarray  # velocities
+    a: np.ndarray  # accelerations
+    aa: np.ndarray  # the auxiliary acceleration of generalized-alpha
+    lam: np.ndarray  # multipliers: physical, but scaled (divided by Iteration.scale) while Newton solves
+
+
+class Balance(NamedTuple):
+    """The energy bookkeeping: the total energy less the work, which the integrator conserves, and the
+    work of the time-varying loads, the moments and the drives since t = 0."""
+
+    energy: float
+    work: float
+
+
+class EnergyCheck(NamedTuple):
+    """A converged step creates energy (a spurious solution) when it raises the total energy by more
+    than growth times the energy scale |T| + |U| + |V|, or than floor if that is larger."""
+
+    growth: float
+    floor: float
+
+
+class _StepResult(NamedTuple):
+    """One compiled step: Newton's outcome, the new state, its energies and the work over the step."""
+
+    verdict: int
+    iterations: int
+    residual: float  # relative, at the last evaluation
+    worst: int  # the unknown with the largest residual
+    factorizations: int
+    state: State
+    kinetic: float
+    strain: float
+    potential: float
+    work: float
+
+
+class _Stretch(NamedTuple):
+    """What _advance did: the steps done and the state and balance after them, the factorizations
+    and Newton iterations of all attempts, and the verdict, residual and worst unknown of the step
+    that failed (CONVERGED if none did)."""
+
+    done: int
+    state: State
+    balance: Balance
+    factorizations: int
+    attempted: int
+    verdict: int
+    residual: float
+    worst: int
+
+
 class _Failure(Exception):
     """A step did not converge: why, the relative residual, and the worst unknown."""
 
@@ -123,102 +179,109 @@ def _dot(x, y):
 
 
 @njit(cache=True, inline="always")
-def _iteration(eq, scheme, q, lam, a, h, t1, Ma):
-    """Newton's Iteration of a step of size h to the time t1 from coordinates q, multipliers lam and
-    accelerations a.
+def _iteration(eq, scheme, state, h, t1, Ma):
+    """Newton's Iteration of a step of size h to the time t1 from the state (physical multipliers).
 
     The reference force of the residual is the largest of the applied load at t1, |M a| and, with
     drives, the constraints' reactions at the step's start with the force a drive needs to move q to t1.
     """
     beta_p = (1.0 - scheme.alpha_m) / ((1.0 - scheme.alpha_f) * scheme.beta * h * h)
     Ma[:] = 0.0
-    csr_matvec_add(eq.mass_csr.indptr, eq.mass_csr.indices, eq.mass_csr.data, a, Ma)
+    csr_matvec_add(eq.mass_csr.indptr, eq.mass_csr.indices, eq.mass_csr.data, state.a, Ma)
     scale = beta_p * scheme.typical_mass + scheme.typical_stiffness
     F_ref = max(applied_scale(eq.loads, t1), np.sqrt(_dot(Ma, Ma)), 1e-300)
     if scheme.driven:
-        F_ref = max(F_ref, reaction_scale(eq, q, t1, lam, scale))
+        F_ref = max(F_ref, reaction_scale(eq, state.q, t1, state.lam, scale))
     return Iteration(
         beta_p, scheme.gamma / (scheme.beta * h), 1.0 / (scheme.beta * h * h), scale, F_ref, scheme.size, 1.0, t1, True
     )
 
 
 @njit(cache=True, inline="always")
-def _predict(q, v, a, aa, lam, h, scheme, it):
-    """Newton's start (q1, v1, a1, aa1, lam / scale): constant acceleration.
+def _predict(state, h, scheme, scale):
+    """Newton's start, with the multipliers scaled: constant acceleration.
 
     On fine meshes, where this is far off after a spiky start, Newton restarts from rest.
     """
     am, beta, gamma = scheme.alpha_m, scheme.beta, scheme.gamma
-    a1 = a.copy()
+    q, v, a, aa = state.q, state.v, state.a, state.aa
     aa1 = (a - am * aa) / (1.0 - am)
     q1 = q + h * v + h * h * ((0.5 - beta) * aa + beta * aa1)
     v1 = v + h * ((1.0 - gamma) * aa + gamma * aa1)
-    return q1, v1, a1, aa1, lam / it.scale
+    return State(q1, v1, a.copy(), aa1, state.lam / scale)
 
 
 @njit(cache=True, inline="always")
-def _step(eq, solver, q, v, a, aa, lam, t, t1, scheme, settings, newton_work, Ma):
-    """One step from t to t1 (predictor, Newton, energies), inlined into _advance, the one compiled entry.
-
-    Returns verdict, iterations, r, worst, factorizations, the state (q1, v1, a1, aa1, lam / scale),
-    the scale, the energies (T, U, V) at the new state and the work of the loads and drives over the step.
-    """
+def _step(eq, solver, scheme, settings, state, t, t1, newton_work, Ma):
+    """One step from t to t1 (predictor, Newton, energies), inlined into _advance, the one compiled entry."""
     h = t1 - t
-    it = _iteration(eq, scheme, q, lam, a, h, t1, Ma)
-    q1, v1, a1, aa1, lam_hat = _predict(q, v, a, aa, lam, h, scheme, it)
+    it = _iteration(eq, scheme, state, h, t1, Ma)
+    new = _predict(state, h, scheme, it.scale)
     verdict, k, r, worst, factorizations = solve_newton(
-        eq, solver, it, settings, q, q1, v1, a1, aa1, lam_hat, newton_work
+        eq, solver, it, settings, state.q, new.q, new.v, new.a, new.aa, new.lam, newton_work
     )
+    lam1 = new.lam * it.scale
     work = 0.0
     if verdict == CONVERGED and scheme.working:
-        work = step_work(eq.loads, q, q1, t, t1)
+        work = step_work(eq.loads, state.q, new.q, t, t1)
         if scheme.driven:
-            work += drive_work(eq, q, q1, t, t1, lam, lam_hat * it.scale)
-    state = (q1, v1, a1, aa1, lam_hat)
-    return verdict, k, r, worst, factorizations, state, it.scale, energies(eq, q1, v1), work
+            work += drive_work(eq, state.q, new.q, t, t1, state.lam, lam1)
+    T, U, V = energies(eq, new.q, new.v)
+    return _StepResult(verdict, k, r, worst, factorizations, State(new.q, new.v, new.a, new.aa, lam1), T, U, V, work)
 
 
 @njit(cache=True)
-def _raises_energy(T, U, V, work, energy, energy_growth, energy_floor):
-    """Whether a step to energies T, U, V with the work done since t = 0 from the total `energy` (less
-    the work before the step) creates energy beyond round-off: more than energy_growth times the
-    energy scale |T| + |U| + |V|, or than energy_floor if larger."""
-    return T + U + V - work - energy > energy_growth * max(abs(T) + abs(U) + abs(V), energy_floor)
+def _raises_energy(step, balance, check):
+    """Whether the step, from the balance before it, creates energy beyond round-off (EnergyCheck)."""
+    T, U, V = step.kinetic, step.strain, step.potential
+    return T + U + V - (balance.work + step.work) - balance.energy > check.growth * max(
+        abs(T) + abs(U) + abs(V), check.floor
+    )
 
 
 @njit(cache=True)
-def _advance(
-    eq, solver, q, v, a, aa, lam, t, times, energy, work, energy_growth, energy_floor, scheme, settings,
-    newton_work, Ma, iterations, residuals,
-):  # fmt: skip
-    """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.steps).
-
-    Returns the steps done, the state, the total energy (less the work) and the work after them,
-    factorizations and Newton iterations of all attempts, and the verdict, residual and worst
-    unknown of the step that failed (CONVERGED if none did); iterations and residuals of the steps
-    done go into the arrays given.
-    """
+def _advance(eq, solver, scheme, settings, check, state, balance, t, times, newton_work, Ma, iterations, residuals):
+    """Steps from t to times[0], times[1], ... while each converges and keeps the energy (_Stepper.steps);
+    the iterations and residuals of the steps done go into the arrays given."""
     factorizations = attempted = 0
     for k in range(times.shape[0]):
-        verdict, it, r, worst, nf, state, scale, (T, Ue, V), step_work_done = _step(
-            eq, solver, q, v, a, aa, lam, t, times[k], scheme, settings, newton_work, Ma
-        )
-        factorizations += nf
-        attempted += it
-        if verdict == CONVERGED and _raises_energy(
-            T, Ue, V, work + step_work_done, energy, energy_growth, energy_floor
-        ):
+        step = _step(eq, solver, scheme, settings, state, t, times[k], newton_work, Ma)
+        factorizations += step.factorizations
+        attempted += step.iterations
+        verdict, worst = step.verdict, step.worst
+        if verdict == CONVERGED and _raises_energy(step, balance, check):
             verdict, worst = RAISES_ENERGY, 0
         if verdict != CONVERGED:
-            return k, q, v, a, aa, lam, energy, work, factorizations, attempted, verdict, r, worst
-        q, v, a, aa, lam_hat = state
-        lam = lam_hat * scale
-        work += step_work_done
-        energy = T + Ue + V - work
+            return _Stretch(k, state, balance, factorizations, attempted, verdict, step.residual, worst)
+        work = balance.work + step.work
+        state, balance = step.state, Balance(step.kinetic + step.strain + step.potential - work, work)
         t = times[k]
-        iterations[k] = it
-        residuals[k] = r
-    return times.shape[0], q, v, a, aa, lam, energy, work, factorizations, attempted, CONVERGED, 0.0, 0
+        iterations[k] = step.iterations
+        residuals[k] = step.residual
+    return _Stretch(times.shape[0], state, balance, factorizations, attempted, CONVERGED, 0.0, 0)
+
+
+class Counters(NamedTuple):
+    """What a run counted beyond its steps."""
+
+    factorizations: int
+    iterations_all: int  # Newton iterations of every attempt, failed (halved) steps included
+    perturbed_pivots: int
+
+
+class _Record(NamedTuple):
+    """One output instant, named as in Trajectory."""
+
+    t: float
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    lam: np.ndarray
+    kinetic: float
+    strain: float
+    potential: float
+    work: float
+    constraint_residual: float
 
 
 @dataclass
@@ -228,21 +291,34 @@ class Checkpoint:
     run's settings, which a resumed run must repeat."""
 
     t: float
-    state: tuple  # q, v, a, aa (the auxiliary acceleration), lam
+    state: State
     energy: float  # total, less the work of the loads and drives
     work: float  # of the time-varying loads, the moments and the drives since t = 0
     h_next: float
-    records: list
+    records: list  # _Record of every output instant so far
     steps: StepRecord
     reductions: list
-    counters: tuple  # factorizations, Newton iterations of all attempts, perturbed pivots
+    counters: Counters
     settings: dict
 
 
-class _Stepper:
-    """State and preallocated work arrays of one generalized-alpha integration."""
+class _Steps(NamedTuple):
+    """Steps taken by _Stepper.steps: the state and balance after them, the Newton iterations and
+    residuals of each, and the failure of the step after them (None if all were taken)."""
 
-    def __init__(self, system: System, method: GeneralizedAlpha, newton: Newton, linear_solver: str):
+    state: State
+    balance: Balance
+    iterations: np.ndarray
+    residuals: np.ndarray
+    failure: _Failure | None
+
+
+class _Stepper:
+    """The compiled equations, the linear solver and the work arrays of one generalized-alpha integration."""
+
+    def __init__(
+        self, system: System, method: GeneralizedAlpha, newton: Newton, linear_solver: str, energy_growth: float
+    ):
         self.system, self.method, self.newton = system, method, newton
         self.plan = plan = system.linear_solver(linear_solver)
         self.solver = plan.state()
@@ -260,7 +336,8 @@ class _Stepper:
         self.Ma = np.empty(system.n)
         # the energy of round-off strains (strain sqrt(2 eps) in every member): below it, energy
         # differences are noise (a structure at rest without loads has energies of 1e-24 J)
-        self.energy_floor = np.finfo(float).eps * sum(m.EA * m.length for m in system.structure.members)
+        energy_floor = np.finfo(float).eps * sum(m.EA * m.length for m in system.structure.members)
+        self.energy_check = EnergyCheck(energy_growth, energy_floor)
 
     def energies(self, q, v) -> tuple[float, float, float]:
         """Kinetic, strain, and potential energy of gravity and the constant forces."""
@@ -271,16 +348,16 @@ class _Stepper:
         counter = getattr(self.solver, "perturbed", None)
         return 0 if counter is None else int(counter[0])
 
-    def counters(self) -> tuple[int, int, int]:
-        return self.n_factorizations, self.n_iterations_all, self.perturbed_pivots()
+    def counters(self) -> Counters:
+        return Counters(self.n_factorizations, self.n_iterations_all, self.perturbed_pivots())
 
-    def restore_counters(self, counters: tuple[int, int, int]) -> None:
+    def restore_counters(self, counters: Counters) -> None:
         self.n_factorizations, self.n_iterations_all, perturbed = counters
         counter = getattr(self.solver, "perturbed", None)
         if counter is not None:
             counter[0] = perturbed
 
-    def initial_state(self, q: np.ndarray, v: np.ndarray):
+    def initial_state(self, q: np.ndarray, v: np.ndarray) -> State:
         """The state at q, v and t = 0 with consistent accelerations and multipliers:
         [[M, C_q^T], [C_q, 0]] [a, lam] = [F_ext - F_int, gamma] (ancf.initial.constraint_acceleration)."""
         s, eq = self.system, self.eq
@@ -295,36 +372,32 @@ class _Stepper:
             constraint_rows(eq, q, 0.0, np.zeros(s.m), scale, np.zeros(s.N), storage)
 
         x = -factor_and_solve(self.plan, assemble, R)
-        return q.copy(), v.copy(), x[:n].copy(), x[:n].copy(), x[n:] * scale
+        return State(q.copy(), v.copy(), x[:n].copy(), x[:n].copy(), x[n:] * scale)
 
-    def step(self, state, t, h, energy, work, energy_growth):
-        """One step of size h from state (q, v, a, aa, lam) at t with the total `energy` (less the
-        `work` done): the new state, iterations, residual, energy and work; raises the _Failure if
-        Newton fails or the step raises the energy."""
-        _, new, energy, work, iterations, residuals, failure = self.steps(
-            state, t, np.array([t + h]), energy, work, energy_growth
-        )
-        if failure is not None:
-            raise failure
-        return new, int(iterations[0]), float(residuals[0]), energy, work
+    def step(self, state: State, t: float, h: float, balance: Balance) -> _Steps:
+        """One step of size h from state at t; raises the _Failure if Newton fails or the step raises the energy."""
+        taken = self.steps(state, t, np.array([t + h]), balance)
+        if taken.failure is not None:
+            raise taken.failure
+        return taken
 
     def failure(self, verdict, residual, worst) -> _Failure:
         """The failure of a step that ended with this verdict."""
         return _Failure(FAILURES[verdict].format(self.newton.max_iterations), residual, worst)
 
-    def steps(self, state, t, times, energy, work, energy_growth):
+    def steps(self, state: State, t: float, times: np.ndarray, balance: Balance) -> _Steps:
         """Steps from t to each of times in one compiled call, up to the first that fails or raises
-        the energy (left undone): steps done, state, energy, work, the iterations and residuals of
-        the steps done, and the failure of the next (None if all done)."""
+        the energy (left undone)."""
         iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
-        done, *state, energy, work, factorizations, attempted, verdict, r, worst = _advance(
-            self.eq, self.solver, *state, float(t), np.ascontiguousarray(times, dtype=float), energy, work,
-            energy_growth, self.energy_floor, self.scheme, self.settings, self.work, self.Ma, iterations, residuals,
+        stretch = _advance(
+            self.eq, self.solver, self.scheme, self.settings, self.energy_check, state, balance, float(t),
+            np.ascontiguousarray(times, dtype=float), self.work, self.Ma, iterations, residuals,
         )  # fmt: skip
-        self.n_factorizations += factorizations
-        self.n_iterations_all += attempted
-        failure = None if verdict == CONVERGED else self.failure(verdict, r, worst)
-        return done, tuple(state), energy, work, iterations[:done], residuals[:done], failure
+        self.n_factorizations += stretch.factorizations
+        self.n_iterations_all += stretch.attempted
+        done, verdict = stretch.done, stretch.verdict
+        failure = None if verdict == CONVERGED else self.failure(verdict, stretch.residual, stretch.worst)
+        return _Steps(stretch.state, stretch.balance, iterations[:done], residuals[:done], failure)
 
 
 STRETCH = 4096  # fixed steps per compiled call at most: the time grid is made a stretch at a time
@@ -397,6 +470,200 @@ def _initial_coordinates(system: System, initial) -> tuple[np.ndarray, np.ndarra
     return q, v
 
 
+class _Run:
+    """One run of solve_dynamic: where it is (time, state, energy balance, next adaptive step), what
+    it recorded and counted so far, and the steps that take it on: compiled stretches of fixed
+    steps, and steps from Python that are halved when they fail."""
+
+    def __init__(
+        self, system: System, stepper: _Stepper, settings: dict, *, step, outputs, record_every_step, step_control,
+        max_step_halvings, compiled, progress, checkpoint, checkpoint_seconds, step_history,
+    ):  # fmt: skip
+        self.system, self.stepper, self.settings = system, stepper, settings
+        self.step, self.outputs, self.record_every_step = step, outputs, record_every_step
+        self.step_control, self.adaptive = step_control, step_control is not None
+        self.max_step_halvings = max_step_halvings
+        # fixed steps run in compiled stretches up to the next output instant (or progress call); a
+        # step that fails there is halved from Python
+        self.compiled_stretches = compiled and not self.adaptive
+        self.progress, self.checkpoint, self.checkpoint_seconds = progress, checkpoint, checkpoint_seconds
+        self.t, self.h_next = 0.0, step
+        self.state: State | None = None  # (state and balance: set by start or resume)
+        self.balance: Balance | None = None
+        self.records: list[_Record] = []
+        self.steps = StepRecord(step_history)
+        self.reductions: list[tuple[float, float, str]] = []
+        self.longest = 16  # steps in the first compiled stretch; then as many as take STRETCH_SECONDS
+        self.saved = time.perf_counter()  # when the last checkpoint was handed out (or the run started)
+
+    def start(self, q: np.ndarray, v: np.ndarray) -> None:
+        """From q, v at t = 0, recorded if it is an output instant."""
+        self.state = self.stepper.initial_state(q, v)
+        self.balance = Balance(sum(self.stepper.energies(self.state.q, self.state.v)), 0.0)
+        if self.record_every_step or np.any(np.abs(self.outputs) <= 1e-12):
+            self.record(0.0)
+
+    def resume(self, checkpoint: Checkpoint) -> None:
+        """From where the checkpoint's run was."""
+        self.t, self.h_next = checkpoint.t, checkpoint.h_next
+        self.state = State(*(x.copy() for x in checkpoint.state))
+        self.balance = Balance(checkpoint.energy, checkpoint.work)
+        self.records, self.steps = list(checkpoint.records), checkpoint.steps.copy()
+        self.reductions = list(checkpoint.reductions)
+        self.stepper.restore_counters(checkpoint.counters)
+
+    def record(self, t: float) -> None:
+        """The current state as the output instant t."""
+        s = self.state
+        T, U, V = self.stepper.energies(s.q, s.v)
+        C = self.system.constraint_violation(s.q, t)
+        self.records.append(_Record(t, s.q.copy(), s.v.copy(), s.a.copy(), s.lam.copy(), T, U, V, self.balance.work, C))
+
+    def trajectory(self, completed: bool = True, message: str = "") -> Trajectory:
+        """The output instants recorded so far."""
+        columns = [np.array(c) for c in zip(*self.records)] if self.records else [np.zeros(0)] * len(_Record._fields)
+        columns = dict(zip(_Record._fields, columns))
+        columns["lam"] = columns["lam"].reshape(len(self.records), self.system.m)
+        s = self.stepper
+        return Trajectory(
+            self.system, **columns, steps=self.steps, reductions=self.reductions, n_factorizations=s.n_factorizations,
+            n_iterations_all=s.n_iterations_all, perturbed_pivots=s.perturbed_pivots(), completed=completed,
+            message=message,
+        )  # fmt: skip
+
+    def stopped(self, error: type[Exception], message: str) -> Exception:
+        """The error that ends the run, with the trajectory so far in its `trajectory`."""
+        err = error(message)
+        err.trajectory = self.trajectory(False, message)
+        return err
+
+    def show_progress(self) -> None:
+        if self.progress is not None:
+            self.progress(self.t)
+
+    def save_checkpoint(self) -> None:
+        """Hands a Checkpoint to `checkpoint` if checkpoint_seconds of wall time passed since the last."""
+        if self.checkpoint is not None and time.perf_counter() - self.saved >= self.checkpoint_seconds:
+            saved = Checkpoint(
+                t=self.t, state=State(*(x.copy() for x in self.state)), energy=self.balance.energy,
+                work=self.balance.work, h_next=self.h_next, records=list(self.records), steps=self.steps.copy(),
+                reductions=list(self.reductions), counters=self.stepper.counters(), settings=self.settings,
+            )  # fmt: skip
+            self.checkpoint(saved)
+            self.saved = time.perf_counter()
+
+    def run(self, t_end: float) -> Trajectory:
+        """Steps on to t_end: the whole trajectory, or Interrupted (Ctrl-C) with the one so far."""
+        if self.adaptive:
+            stretches = [np.unique(np.concatenate([self.outputs[self.outputs > 0], [t_end]]))]
+        else:
+            stretches = _time_grid(t_end, self.step, self.outputs)
+        try:
+            for targets in stretches:
+                self.run_through(targets)
+        except (KeyboardInterrupt, SystemError) as stop:
+            if not caused_by_ctrl_c(stop):
+                raise
+            message = (
+                f"dynamics: interrupted at t = {self.t:.6g} s. Output instants kept in err.trajectory: "
+                f"{len(self.records)}."
+            )
+            raise self.stopped(Interrupted, message) from None
+        return self.trajectory()
+
+    def run_through(self, targets: np.ndarray) -> None:
+        """Steps to each of the targets after t (fixed steps, or the output instants with step control)."""
+        outputs, tolerance = self.outputs, 1e-9 * self.step
+        wanted = np.ones(targets.shape, dtype=bool) if self.record_every_step else _wanted(targets, outputs, tolerance)
+        i = int(np.searchsorted(targets, self.t, side="right"))  # 0 but after a resume
+        while i < targets.shape[0]:
+            failure = None
+            if self.compiled_stretches:
+                i, failure = self.compiled_stretch(targets, wanted, i)
+                if failure is None:
+                    continue
+            self.halving_steps(targets[i], failure)
+            if wanted[i]:
+                self.record(targets[i])
+            i += 1
+            self.save_checkpoint()
+
+    def compiled_stretch(self, targets: np.ndarray, wanted: np.ndarray, i: int) -> tuple[int, _Failure | None]:
+        """Steps to targets[i], targets[i + 1], ... in one compiled call, up to the next wanted one
+        and at most `longest`: the index of the first target not reached, and the failure of the
+        step to it (None if all were reached)."""
+        rest = wanted[i : i + self.longest]
+        end = i + (int(np.argmax(rest)) if rest.any() else rest.shape[0] - 1)
+        started = time.perf_counter()
+        taken = self.stepper.steps(self.state, self.t, targets[i : end + 1], self.balance)
+        done = taken.iterations.shape[0]
+        if done:
+            per_step = (time.perf_counter() - started) / done
+            self.longest = int(min(STRETCH, max(16, STRETCH_SECONDS / max(per_step, 1e-9))))
+            times = targets[i : i + done]
+            self.steps.add(times, np.diff(times, prepend=self.t), taken.iterations, taken.residuals)
+            self.t, self.state, self.balance, i = float(times[-1]), taken.state, taken.balance, i + done
+            if wanted[i - 1]:
+                self.record(self.t)
+            self.show_progress()
+            if taken.failure is None:  # (else the failed attempt, counted, would be made again)
+                self.save_checkpoint()
+        return i, taken.failure
+
+    def halving_steps(self, t_next: float, failure: _Failure | None) -> None:
+        """Steps from Python to t_next: one, or with step control as many as the error allows, each
+        halved when it fails; failure: that of the compiled attempt at the whole step."""
+        h = self.h_next if self.adaptive else t_next - self.t
+        halvings = 0
+        while self.t < t_next - 1e-12 * t_next:
+            h = min(h, t_next - self.t)
+            try:
+                if failure is not None:
+                    raise failure
+                taken = self.stepper.step(self.state, self.t, h, self.balance)
+            except _Failure as fail:
+                failure = None
+                h = self.halved(h, halvings, fail)
+                halvings += 1
+                continue
+            if self.adaptive:
+                ratio = self.error_ratio(taken.state, h)
+                if ratio > 1.0:
+                    self.reductions.append((self.t, h, f"local error {ratio:.2f} times the tolerance"))
+                    h *= self.step_control.factor(ratio)
+                    continue
+                self.h_next = min(h * self.step_control.factor(ratio), self.step_control.max_step)
+            self.take(taken, t_next, h)
+            if self.adaptive:
+                h = self.h_next
+                self.save_checkpoint()  # (a fixed step halved goes on with the halved step: not from a checkpoint)
+            self.show_progress()
+
+    def halved(self, h: float, halvings: int, fail: _Failure) -> float:
+        """The step to try after one of size h failed: h / 2; SolverError after max_step_halvings in a row."""
+        if halvings >= self.max_step_halvings:
+            message = (
+                f"dynamics: Newton failed at t = {self.t:.6g} s with step {h:.3e} s after {halvings} halvings: "
+                f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
+                f"{self.system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
+                f"{len(self.records)}."
+            )
+            raise self.stopped(SolverError, message) from None
+        self.reductions.append((self.t, h, fail.why))
+        return h / 2.0
+
+    def error_ratio(self, new: State, h: float) -> float:
+        """The local error estimate of the step of size h to `new` over its tolerance (StepControl)."""
+        error = h * h * abs(self.stepper.method.beta - 1.0 / 6.0) * np.abs(new.a - self.state.a).max()
+        return error / (self.step_control.tol * self.stepper.size)
+
+    def take(self, taken: _Steps, t_next: float, h: float) -> None:
+        """Goes on by the step of size h taken from Python (to t_next exactly if that close)."""
+        t = t_next if abs(self.t + h - t_next) <= 1e-12 * t_next else self.t + h
+        self.steps.add([t], [t - self.t], taken.iterations, taken.residuals)
+        self.t, self.state, self.balance = t, taken.state, taken.balance
+
+
 def solve_dynamic(
     system: System,
     t_end: float,
@@ -443,7 +710,7 @@ def solve_dynamic(
     outputs = np.array([] if output_times is None else sorted(output_times), dtype=float)
     if outputs.size and (outputs[0] < 0 or outputs[-1] > t_end * (1 + 1e-12)):
         raise ValueError(f"output instants must lie in [0, t_end = {t_end}], got {list(outputs)}")
-    stepper = _Stepper(system, integrator, newton, linear_solver)
+    stepper = _Stepper(system, integrator, newton, linear_solver, energy_growth)
     settings = dict(
         coordinates=system.n, multipliers=system.m, t_end=t_end, step=step, integrator=integrator, newton=newton,
         outputs=outputs.tolist(), record_every_step=record_every_step, max_step_halvings=max_step_halvings,
@@ -453,136 +720,13 @@ def solve_dynamic(
     if resume is not None and resume.settings != settings:
         changed = sorted(k for k in settings if resume.settings.get(k) != settings[k])
         raise ValueError(f"the checkpoint is of another run: {', '.join(changed)} differ")
-    steps = StepRecord(step_history) if resume is None else resume.steps.copy()
-    records: list[tuple] = [] if resume is None else list(resume.records)
-    reductions: list[tuple[float, float, str]] = [] if resume is None else list(resume.reductions)
-
-    def record(t, state):
-        q, v, a, _, lam = state
-        T, U, V = stepper.energies(q, v)
-        C = system.constraint_violation(q, t)
-        records.append((t, q.copy(), v.copy(), a.copy(), lam.copy(), T, U, V, work, C))
-
-    def trajectory(completed=True, message=""):
-        cols = [np.array(c) for c in zip(*records)] if records else [np.zeros(0)] * 10
-        t, q, v, a, lam, T, U, V, W, C = cols
-        return Trajectory(
-            system, t, q, v, a, lam.reshape(len(records), system.m), T, U, V, W, C,
-            steps, reductions, stepper.n_factorizations, stepper.n_iterations_all, stepper.perturbed_pivots(),
-            completed, message,
-        )  # fmt: skip
-
+    run = _Run(
+        system, stepper, settings, step=step, outputs=outputs, record_every_step=record_every_step,
+        step_control=step_control, max_step_halvings=max_step_halvings, compiled=compiled, progress=progress,
+        checkpoint=checkpoint, checkpoint_seconds=checkpoint_seconds, step_history=step_history,
+    )  # fmt: skip
     if resume is None:
-        state = stepper.initial_state(*_initial_coordinates(system, initial))
-        energy, work, t, h_next = sum(stepper.energies(state[0], state[1])), 0.0, 0.0, step
-        if record_every_step or np.any(np.abs(outputs) <= 1e-12):
-            record(0.0, state)
+        run.start(*_initial_coordinates(system, initial))
     else:
-        state, energy, work = tuple(x.copy() for x in resume.state), resume.energy, resume.work
-        t, h_next = resume.t, resume.h_next
-        stepper.restore_counters(resume.counters)
-    saved = time.perf_counter()
-
-    def save_now():
-        nonlocal saved
-        if checkpoint is not None and time.perf_counter() - saved >= checkpoint_seconds:
-            copies = tuple(x.copy() for x in state)
-            counters = stepper.counters()
-            checkpoint(
-                Checkpoint(
-                    t, copies, energy, work, h_next, list(records), steps.copy(), list(reductions), counters, settings
-                )
-            )
-            saved = time.perf_counter()
-
-    adaptive = step_control is not None
-    if adaptive:
-        stretches = [np.unique(np.concatenate([outputs[outputs > 0], [t_end]]))]
-    else:
-        stretches = _time_grid(t_end, step, outputs)
-    # fixed steps run in compiled stretches up to the next output instant (or progress call); a
-    # step that fails there goes on below, where it is halved
-    compiled_stretches = compiled and not adaptive
-    longest = 16  # steps in the first compiled stretch; then as many as take STRETCH_SECONDS
-    try:
-        for targets in stretches:
-            wanted = np.ones(targets.shape, dtype=bool) if record_every_step else _wanted(targets, outputs, 1e-9 * step)
-            i = int(np.searchsorted(targets, t, side="right"))  # 0 but after a resume
-            while i < targets.shape[0]:
-                failed = None
-                if compiled_stretches:
-                    rest = wanted[i : i + longest]
-                    end = i + (int(np.argmax(rest)) if rest.any() else rest.shape[0] - 1)
-                    started = time.perf_counter()
-                    done, state, energy, work, its, res, failed = stepper.steps(
-                        state, t, targets[i : end + 1], energy, work, energy_growth
-                    )
-                    if done:
-                        per_step = (time.perf_counter() - started) / done
-                        longest = int(min(STRETCH, max(16, STRETCH_SECONDS / max(per_step, 1e-9))))
-                        times = targets[i : i + done]
-                        steps.add(times, np.diff(times, prepend=t), its, res)
-                        t, i = float(times[-1]), i + done
-                        if wanted[i - 1]:
-                            record(t, state)
-                        if progress is not None:
-                            progress(t)
-                        if failed is None:  # (else the failed attempt, counted, would be made again)
-                            save_now()
-                    if i > end:
-                        continue
-                t_next = targets[i]
-                h = h_next if adaptive else t_next - t
-                depth = 0
-                while t < t_next - 1e-12 * t_next:
-                    h = min(h, t_next - t)
-                    try:
-                        if failed is not None:  # the attempt at the full step, made in the compiled stretch
-                            failed, failure = None, failed
-                            raise failure
-                        new, its, r, new_energy, new_work = stepper.step(state, t, h, energy, work, energy_growth)
-                        if adaptive:
-                            g = integrator
-                            error = h * h * abs(g.beta - 1.0 / 6.0) * np.abs(new[2] - state[2]).max()
-                            ratio = error / (step_control.tol * stepper.size)
-                            if ratio > 1.0:
-                                reductions.append((t, h, f"local error {ratio:.2f} times the tolerance"))
-                                h *= step_control.factor(ratio)
-                                continue
-                            h_next = min(h * step_control.factor(ratio), step_control.max_step)
-                    except _Failure as fail:
-                        if depth < max_step_halvings:
-                            reductions.append((t, h, fail.why))
-                            h /= 2.0
-                            depth += 1
-                            continue
-                        message = (
-                            f"dynamics: Newton failed at t = {t:.6g} s with step {h:.3e} s after {depth} halvings: "
-                            f"{fail.why}; relative residual {fail.residual:.3e}, largest at the "
-                            f"{system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
-                            f"{len(records)}."
-                        )
-                        err = SolverError(message)
-                        err.trajectory = trajectory(False, message)
-                        raise err from None
-                    state, energy, work = new, new_energy, new_work
-                    t_taken = t
-                    t = t_next if abs(t + h - t_next) <= 1e-12 * t_next else t + h
-                    steps.add([t], [t - t_taken], [its], [r])
-                    if adaptive:
-                        h = h_next
-                        save_now()  # (a fixed step halved goes on with the halved step: not from a checkpoint)
-                    if progress is not None:
-                        progress(t)
-                if wanted[i]:
-                    record(t_next, state)
-                i += 1
-                save_now()
-    except (KeyboardInterrupt, SystemError) as stop:
-        if not caused_by_ctrl_c(stop):
-            raise
-        message = f"dynamics: interrupted at t = {t:.6g} s. Output instants kept in err.trajectory: {len(records)}."
-        err = Interrupted(message)
-        err.trajectory = trajectory(False, message)
-        raise err from None
-    return trajectory()
+        run.resume(resume)
+    return run.run(t_end)
