@@ -28,8 +28,8 @@ minute less: the study's runs dominate. A tree's first run compiles its kernels,
 per kind of model. Compare trees whose caches are both warm (run the check twice, or `ancf
 warm-up` with each tree first): a process that compiles the sparse solver's kernels itself gets
 results that differ in the last bits from one that loads them from the cache (the frames and
-examples/braced_frame, by 1e-15 in q; seen in every version, also a tree against itself). The model files come from the examples/ directory beside the --after tree
-(--examples DIR).
+examples/braced_frame, by 1e-15 in q; seen in every version, also a tree against itself). The
+model files come from the examples/ directory beside the --after tree (--examples DIR).
 """
 
 import argparse
