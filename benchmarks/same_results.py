@@ -61,6 +61,7 @@ EXCLUDED_SUMMARY_KEYS = {
 EXCLUDED_CSV_COLUMNS = {"wall_time_s"}  # joint_strains.csv: each run's wall time
 
 STDERR_LINES = 25  # of a failed run, printed
+NEW_KEY = "unknown key"  # how a tree refuses a model file that uses keys it does not have
 
 # Runs in a fresh process with PYTHONPATH=<tree>, writing to the directory sys.argv[1]; the public API
 # only (ancf.__init__'s names, and the benchmark structures), so that it runs unchanged on both trees.
@@ -338,13 +339,18 @@ def check(before: Path, after: Path, examples: list[Path], quick: bool, out: Pat
     print(f"before: {before}\nafter:  {after}\nexamples: {len(examples)} model files; outputs in {out}", flush=True)
     environments = {"before": tree_environment(before), "after": tree_environment(after)}
     runs = {label: run_tree(label, environment, out, examples, quick) for label, environment in environments.items()}
-    lines, failed = [], []
+    lines, failed, new = [], [], []
     for run_before, run_after in zip(runs["before"], runs["after"]):
+        if run_before.error and not run_after.error and NEW_KEY in run_before.error:
+            new.append(run_before.name)  # a model file of a capability the before tree lacks
+            continue
         failed += [(label, run) for label, run in (("before", run_before), ("after", run_after)) if run.error]
         if not run_before.error and not run_after.error:
             lines += compare_outputs(run_before.name, run_before.out, run_after.out)
     if lines:
         print("\n" + "\n".join(lines))
+    for name in new:
+        print(f"NEW        {name}: the before tree does not know its keys (nothing to compare)")
     for label, run in failed:
         print(f"\nFAILED {label} {run.name}, the end of its stderr:\n{run.error}")
     different = sum(line.startswith("DIFFERENT") for line in lines)
