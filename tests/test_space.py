@@ -8,6 +8,7 @@ is measured here against its small-angle value 2 EI phi^2 / l.
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -335,3 +336,118 @@ def test_beams_and_a_bar_meet_at_a_rigid_top_in_space():
     """Two beams and a bar at one top (the beams joined rigidly by method C, the bar by its position):
     the truss's displacement, within the beams' bending at the rigid top and the nonlinearity."""
     assert tripod_error(("beam", "beam", "bar"), 1.0) < 3e-5
+
+
+def test_the_drives_time_derivatives_in_space_match_finite_differences_along_a_motion():
+    """C_q v + C_t and gamma of a drive in space (its point moving along x, y and z, its slope
+    turning about an oblique axis) against central differences of C(q(t), t) along
+    q(t) = q + v s + a s^2 / 2."""
+    from ancf.initial import constraint_acceleration
+    from ancf.time_functions import TimeFunction
+
+    s = ancf.Structure(dimension=3)
+    s.add_member("beam", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
+    motion = dict(x=TimeFunction.harmonic(0.7, 0.2), y=TimeFunction.rate(0.3), z=TimeFunction.rate(-0.1))
+    s.add_drive((0, 0, 0), **motion, angle=TimeFunction.spin_up(2, 3), axis=(0.2, 1.0, 0.7))
+    system = ancf.System(s)
+    assert system.m == 5  # x, y, z and two rows of the slope's direction
+    rng = np.random.default_rng(5)
+    q, v, a = (system.q0 + 0.1 * rng.standard_normal(system.n), *rng.standard_normal((2, system.n)))
+    t, h = 1.1, 1e-4
+    C = lambda d: system.drives.values(q + v * d + a * d * d / 2, t + d)  # noqa: E731
+    rate, second = (C(h) - C(-h)) / (2 * h), (C(h) - 2 * C(0.0) + C(-h)) / h**2
+    C_q = system.tangent_and_jacobian(q, np.zeros(system.m), t)[1].toarray()
+    assert np.abs(C_q @ v + system.drives.time_rates(q, t) - rate).max() < 1e-6
+    assert np.abs(C_q @ a - constraint_acceleration(system, q, v, t) - second).max() < 1e-5
+
+
+def test_a_spin_up_in_any_plane_of_space_is_the_planar_one():
+    """The example's beam spun up on its hub (a clamped drive turning its slope), built in space in
+    the x-y plane and in an oblique plane (the drive's axis the plane's normal): the planar run's
+    energies, hub moment and hub force, to round-off."""
+    from ancf.io import read_model
+    from ancf.io.results import drive_reactions
+
+    planar = read_model(Path(__file__).resolve().parents[1] / "examples" / "spin_up.toml").structure
+    newton, T = ancf.Newton(rtol=1e-12, xtol=1e-14), 2.0
+    reference = ancf.System(planar)
+    expected = ancf.solve_dynamic(reference, T, 0.01, ancf.GeneralizedAlpha(0.9), newton, output_times=[T])
+    force, moment = drive_reactions(reference, expected.q, expected.lam, expected.t)
+    assert expected.kinetic[-1] > 0.1 and abs(moment[-1, 0]) > 1.0  # it does spin up
+    for turn in (np.eye(3), rotation_about((1, 2, 3), 1.1)):
+        system = ancf.System(planar.in_space(turn))
+        got = ancf.solve_dynamic(system, T, 0.01, ancf.GeneralizedAlpha(0.9), newton, output_times=[T])
+        force3, moment3 = drive_reactions(system, got.q, got.lam, got.t)
+        np.testing.assert_allclose(got.kinetic, expected.kinetic, rtol=1e-9)
+        np.testing.assert_allclose(got.strain, expected.strain, rtol=1e-9)
+        np.testing.assert_allclose(
+            moment3[-1, 0], moment[-1, 0] * turn[:, 2], rtol=1e-9, atol=1e-9 * abs(moment[-1, 0])
+        )
+        np.testing.assert_allclose(
+            force3[-1, 0], turn[:, :2] @ force[-1, 0], rtol=1e-9, atol=1e-9 * np.abs(force).max()
+        )
+
+
+def test_a_drive_in_space_refuses_an_angle_without_an_axis_or_about_the_members_own_axis():
+    from ancf.time_functions import TimeFunction
+
+    s = ancf.Structure(dimension=3)
+    s.add_member("beam", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
+    with pytest.raises(ancf.ModelError, match="give axis"):
+        s.add_drive((0, 0, 0), angle=TimeFunction.rate(1.0))
+    s.add_drive((0, 0, 0), angle=TimeFunction.rate(1.0), axis=(2.0, 0.0, 0.0))
+    with pytest.raises(ancf.ModelError, match="turning a cable about its own axis moves nothing"):
+        ancf.System(s)
+
+
+SPIN_UP_IN_SPACE = """
+[model]
+dimension = 3
+[[materials]]
+name = "m"
+E = 7.0e10
+density = 3000.0
+[[sections]]
+name = "s"
+A = 4.0e-4
+I = 2.0e-7
+[[members]]
+name = "beam"
+start = [0.0, 0.0, 0.0]
+end = [10.0, 0.0, 0.0]
+section = "s"
+material = "m"
+elements = 4
+[[drives]]
+point = [0.0, 0.0, 0.0]
+angle = { kind = "spin_up", omega = 4.0, duration = 15.0 }
+axis = [0.0, 0.6, 0.8]
+[analysis]
+type = "dynamic"
+t_end = 0.5
+step = 0.01
+output_times = [0.25, 0.5]
+"""
+
+
+def test_a_model_file_drives_a_slope_about_an_axis_in_space(tmp_path):
+    """[[drives]] in space: `axis`, the hub's reaction force and moment vectors in results.h5 and
+    summary.json; the moment about the axis is the hub torque, and no moment acts about the beam's
+    own axis (a cable takes none)."""
+    import json
+
+    import h5py
+
+    from ancf.cli import main
+
+    path = tmp_path / "spin.toml"
+    path.write_text(SPIN_UP_IN_SPACE)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    with h5py.File(tmp_path / "out" / "results.h5") as f:
+        force, moment = f["drives/force"][:], f["drives/moment"][:]
+        slope = f["members/beam/node_coordinates"][-1, 0, 3:6]  # the hub node's r
+    assert force.shape == (2, 1, 3) and moment.shape == (2, 1, 3)
+    assert abs(moment[-1, 0] @ np.array([0.0, 0.6, 0.8])) > 0.1
+    assert abs(moment[-1, 0] @ slope) < 1e-9 * np.linalg.norm(moment[-1, 0]) * np.linalg.norm(slope)
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert len(summary["outputs"][-1]["drives"][0]["moment"]) == 3

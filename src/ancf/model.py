@@ -270,15 +270,18 @@ class MomentLoad:
 
 @dataclass(frozen=True)
 class Drive:
-    """Prescribed motion at a member end: a support whose position is (x0 + x(t), y0 + y(t)) and,
-    if `kind` is "clamped", whose slope's angle is theta0 + angle(t) (theta0, x0, y0: the reference;
-    a function None holds its value)."""
+    """Prescribed motion at a member end: a support whose position is (x0 + x(t), y0 + y(t)) (and
+    z0 + z(t) in space) and, if `kind` is "clamped", whose slope's angle is theta0 + angle(t) (in
+    space: whose slope's direction is the reference one turned by angle(t) about `axis`); x0, y0,
+    z0, theta0 are the reference, a function None holds its value."""
 
     point: tuple[float, ...]
     kind: str = "clamped"
     x: TimeFunction | None = None
     y: TimeFunction | None = None
     angle: TimeFunction | None = None
+    z: TimeFunction | None = None
+    axis: tuple[float, ...] | None = None  # in space: the axis the slope turns about (unit)
 
 
 @dataclass
@@ -431,20 +434,33 @@ class Structure:
         self.moments.append(load)
         return load
 
-    def add_drive(self, point, kind: str = "clamped", *, x=None, y=None, angle=None) -> Drive:
-        """A driven support at a member end: position x0 + x(t), y0 + y(t) [m] and, clamped, slope
-        angle theta0 + angle(t) [rad] (TimeFunctions; None holds the value)."""
+    def add_drive(self, point, kind: str = "clamped", *, x=None, y=None, angle=None, z=None, axis=None) -> Drive:
+        """A driven support at a member end: position x0 + x(t), y0 + y(t) (+ z0 + z(t) in space)
+        [m] and, clamped, slope angle theta0 + angle(t) [rad] (in space: the slope's direction
+        turned by angle(t) about `axis`, a vector); TimeFunctions, None holds the value."""
         point = _vector(point, "drive position", self.dimension)
         where = f"drive at {point}"
         if kind not in SUPPORT_KINDS:
             raise ModelError(f"{where}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
         if angle is not None and kind != "clamped":
             raise ModelError(f"{where}: a pinned drive leaves the slope free: an angle needs kind = 'clamped'")
-        functions = {name: _amplitude(f, f"{where}: {name}") for name, f in (("x", x), ("y", y), ("angle", angle))}
+        if self.dimension == 2 and (z is not None or axis is not None):
+            raise ModelError(f"{where}: z and axis are for structures in space (dimension 3)")
+        if self.dimension == 3:
+            if angle is not None and axis is None:
+                raise ModelError(f"{where}: in space an angle turns the slope about an axis: give axis = (ax, ay, az)")
+            if axis is not None:
+                axis = _vector(axis, f"{where}: axis", 3)
+                norm = math.sqrt(sum(a * a for a in axis))
+                if not norm > 0:
+                    raise ModelError(f"{where}: axis must not be zero")
+                axis = tuple(a / norm for a in axis)
+        motions = (("x", x), ("y", y), ("z", z), ("angle", angle))
+        functions = {name: _amplitude(f, f"{where}: {name}") for name, f in motions}
         for name, f in functions.items():
             if f is not None and not f.continuous:
                 raise ModelError(f"{where}: {name} is a step, a jump that no support can follow: use a ramp or a table")
-        drive = Drive(point, kind, **functions)
+        drive = Drive(point, kind, axis=axis, **functions)
         self.drives.append(drive)
         return drive
 
@@ -455,12 +471,13 @@ class Structure:
 
     def in_space(self, rotation=None, origin=None) -> "Structure":
         """This planar structure in space: every point (x, y) at origin + rotation @ (x, y, 0), every
-        force and gravity turned alike (default: in the x-y plane, as it is). Moments and drives
-        are planar: a ModelError names them."""
+        force and gravity turned alike (default: in the x-y plane, as it is); a moment M becomes the
+        vector M rotation @ e_z, a drive's angle a turn about rotation @ e_z (a drive that moves its
+        point, x(t) or y(t), is refused: its motion is along the plane's axes)."""
         if self.dimension != 2:
             raise ModelError("in_space: the structure is in space already")
-        if self.moments or self.drives:
-            raise ModelError("in_space: moments and drives are planar (not yet carried into space)")
+        if any(d.x is not None or d.y is not None for d in self.drives):
+            raise ModelError("in_space: a drive that moves its point (x or y) is not carried into space")
         R = np.eye(3) if rotation is None else np.asarray(rotation, dtype=float)
         o = np.zeros(3) if origin is None else np.asarray(origin, dtype=float)
 
@@ -478,6 +495,8 @@ class Structure:
             joints=[replace(x, point=point(x.point)) for x in self.joints],
             point_loads=[replace(x, point=point(x.point), force=vector(x.force)) for x in self.point_loads],
             distributed_loads=[replace(x, force_per_length=vector(x.force_per_length)) for x in self.distributed_loads],
+            moments=[replace(x, point=point(x.point), moment=tuple(x.moment * R[:, 2])) for x in self.moments],
+            drives=[replace(x, point=point(x.point), axis=tuple(R[:, 2])) for x in self.drives],
             gravity=vector(self.gravity),
         )
 

@@ -24,9 +24,8 @@ from ancf.assembly import (
     with_positions,
 )
 from ancf.constraints import constraint_terms, constraint_work
-from ancf.constraints.drive import DriveConstraint
 from ancf.constraints.slope_angle import SlopeAngle
-from ancf.drives import drive_rows
+from ancf.drives import DRIVE_KINDS, drive_rows
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
 from ancf.joints import CoordinateMap, build_coordinate_map, free_members
@@ -164,9 +163,9 @@ class System:
         return found[0] if found else kind.from_rows([], self.cmap, self.m)
 
     @property
-    def drives(self) -> DriveConstraint:
-        """The drives' rows."""
-        return self.constraint_kind(DriveConstraint)
+    def drives(self):
+        """The drives' rows: a DriveConstraint in the plane, a SpaceDrive in space."""
+        return self.constraint_kind(DRIVE_KINDS[self.structure.dimension])
 
     @property
     def drive_rows(self) -> list[np.ndarray]:

@@ -15,8 +15,9 @@ compiled kernels registered for `constraint_terms` and `constraint_work` below, 
 - ``values(q, t)``: C(q, t), unscaled; ``time_rates(q, t)``: C_t;
 - ``accelerations(q, v, t)``: gamma, the right-hand side of C_q a = gamma, or None where the system
   is to differentiate C_q v along v itself;
-- ``reactions(q, lam)``: (k, m) what each row applies to the structure in the user's terms (a
-  force component [N] or a moment [N m]) at k states.
+- ``reactions(q, lam, t)``: (k, m) what each row applies to the structure in the user's terms (a
+  force component [N] or a moment [N m]) at k states at the times t (a number or (k,)); (k, m, 3),
+  vectors, for the drives in space.
 
 `scale` makes the constraint rows as large as the coordinate rows they couple (ancf.solvers.newton).
 """

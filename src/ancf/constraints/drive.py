@@ -101,7 +101,7 @@ class DriveConstraint(NamedTuple):
         angle_gamma = -2.0 * g[:, 1] * rdot_e - g[:, 2] * re + g[:, 1] ** 2 * rn
         return np.where(self.kind == ANGLE, angle_gamma, g[:, 2])
 
-    def reactions(self, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
         """(k, m) what each row applies to the structure at states q (k, n) with multipliers lam (k,
         all multipliers): -lam [N] of a position row, lam |r'| [N m] of an angle row (the moment
         whose virtual work M dtheta is that of -lam C_q dq, with C = r' . n(phi))."""

@@ -84,7 +84,7 @@ class SlopeAngle(NamedTuple):
         """None: the system differentiates C_q v along v."""
         return None
 
-    def reactions(self, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
         """(k, m) the moment [N m] each constraint applies to member k's slope (counter-clockwise; the
         opposite to member j's), at states q (k, n) with multipliers lam (k, all multipliers):
         -lam |r'_j| |r'_k|, whose virtual work is that of -lam C_q dq on a satisfied constraint."""

@@ -118,7 +118,7 @@ class SlopeDirections(NamedTuple):
         """None: the system differentiates C_q v along v."""
         return None
 
-    def reactions(self, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
         """(k, m) each row's multiplier [N m per unit of C]: the rows' moments have no single axis."""
         return np.atleast_2d(lam)[:, self.index]
 

@@ -71,7 +71,7 @@ class SlopeParallel(NamedTuple):
         """None: the system differentiates C_q v along v."""
         return None
 
-    def reactions(self, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
         """(k, m) each row's multiplier: a component of the generalized force [N m] that keeps the slopes parallel."""
         return np.atleast_2d(lam)[:, self.index]
 

@@ -159,16 +159,15 @@ def _loads_and_drives_figure(f, title: str, path: Path) -> Path:
                 if key not in ("moment", "moment_xy"):
                     ax.plot(t, loads[key][:], label=f"loads.{key}")
         elif panel == "moment":
-            for j, (x, y) in enumerate(loads["moment_xy"][:]):
-                ax.plot(t, loads["moment"][:, j], label=f"moment at ({x:g}, {y:g})")
+            for j, point in enumerate(loads["moment_xy"][:]):
+                _components(ax, t, loads["moment"][:, j], f"moment at {_point(point)}")
         else:
-            for j, (x, y) in enumerate(drives["xy"][:]):
-                at = f"drive at ({x:g}, {y:g})"
+            for j, point in enumerate(drives["xy"][:]):
+                at = f"drive at {_point(point)}"
                 if panel == "force":
-                    ax.plot(t, drives["force"][:, j, 0], label=f"{at}, x")
-                    ax.plot(t, drives["force"][:, j, 1], label=f"{at}, y")
+                    _components(ax, t, drives["force"][:, j], at)
                 else:
-                    ax.plot(t, drives["moment"][:, j], label=at)
+                    _components(ax, t, drives["moment"][:, j], at)
         ax.set_ylabel(label)
         ax.legend(fontsize="small")
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
@@ -176,6 +175,19 @@ def _loads_and_drives_figure(f, title: str, path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def _point(p) -> str:
+    return "(" + ", ".join(f"{x:g}" for x in p) + ")"
+
+
+def _components(ax, t, values: np.ndarray, label: str) -> None:
+    """Curves of a quantity against time: one for a number (k,), one per component x, y(, z) for a vector (k, d)."""
+    if values.ndim == 1:
+        ax.plot(t, values, label=label)
+        return
+    for c in range(values.shape[1]):
+        ax.plot(t, values[:, c], label=f"{label}, {'xyz'[c]}")
 
 
 def _modes_figure(f, members: list[str], title: str, path: Path) -> Path:

@@ -408,10 +408,13 @@ def _add_loads(structure: Structure, loads: _Table) -> None:
 
 
 def _add_drive(structure: Structure, t: _Table) -> None:
-    t.allow("point", "kind", "x", "y", "angle")
+    space = structure.dimension == 3
+    motions = ("x", "y", "z", "angle") if space else ("x", "y", "angle")
+    t.allow("point", "kind", *motions, *(("axis",) if space else ()))
     point, kind = t.get("point", _vector(structure.dimension), _REQUIRED), t.get("kind", _string, "clamped")
-    motion = {key: _time_function(t, key) for key in ("x", "y", "angle")}
-    _wrapped(t, None, structure.add_drive, point, kind, **motion)
+    motion = {key: _time_function(t, key) for key in motions}
+    axis = {"axis": t.get("axis", _vector(3))} if space else {}
+    _wrapped(t, None, structure.add_drive, point, kind, **motion, **axis)
 
 
 def _fill(structure: Structure, root: _Table) -> Structure:

@@ -64,8 +64,8 @@ class Results:
     applied_moments: np.ndarray = field(
         init=False
     )  # (k, moment loads) [N m], amplitudes included ((k, loads, 3) in space)
-    drive_force: np.ndarray = field(init=False)  # (k, drives, 2) [N]: each drive's reaction on the structure
-    drive_moment: np.ndarray = field(init=False)  # (k, drives) [N m]: the moment it applies (0: pinned)
+    drive_force: np.ndarray = field(init=False)  # (k, drives, d) [N]: each drive's reaction on the structure
+    drive_moment: np.ndarray = field(init=False)  # (k, drives) [N m], the moment it applies; in space (k, drives, 3)
 
     def __post_init__(self):
         s = self.system
@@ -95,7 +95,7 @@ class Results:
         for j, m in enumerate(structure.moments):
             amplitude = np.ones(len(t)) if m.amplitude is None else m.amplitude(t)[0]
             self.applied_moments[:, j] = np.multiply.outer(amplitude, m.moment)
-        self.drive_force, self.drive_moment = drive_reactions(s, self.q, self.lam)
+        self.drive_force, self.drive_moment = drive_reactions(s, self.q, self.lam, t)
 
     def _mode_displacements(self) -> dict[str, np.ndarray]:
         """Each mode's displacements of the shape's points, scaled so that the largest of the
@@ -192,13 +192,21 @@ class Results:
         return member_nodes(self.system, self.q, member)
 
 
-def drive_reactions(system: System, q: np.ndarray, lam: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Each drive's reaction force (k, drives, 2) and moment (k, drives) on the structure at states q
-    (k, n) with multipliers lam (k, m): the reactions of its x and y rows, and the sum of those of its
-    slope-angle rows (DriveConstraint.reactions)."""
+def drive_reactions(system: System, q: np.ndarray, lam: np.ndarray, t=0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Each drive's reaction force (k, drives, d) and moment on the structure at states q (k, n) with
+    multipliers lam (k, m) at the times t: in the plane the reactions of its x and y rows and the sum
+    of its slope-angle rows' moments (k, drives); in space the sums of its position rows' force
+    vectors and of its direction rows' moment vectors (k, drives, 3) (the kinds' reactions)."""
     d, k = system.drives, q.shape[0]
-    force, moment = np.zeros((k, len(system.drive_rows), 2)), np.zeros((k, len(system.drive_rows)))
     first = d.index[0] if len(d.index) else 0
+    if system.structure.dimension == 3:
+        reactions = d.reactions(q, lam, t).reshape(k, len(d.index), 3)
+        force, moment = np.zeros((k, len(system.drive_rows), 3)), np.zeros((k, len(system.drive_rows), 3))
+        for i, rows in enumerate(system.drive_rows):
+            force[:, i] = reactions[:, rows[:3] - first].sum(axis=1)
+            moment[:, i] = reactions[:, rows[3:] - first].sum(axis=1)  # the direction rows (none when pinned)
+        return force, moment
+    force, moment = np.zeros((k, len(system.drive_rows), 2)), np.zeros((k, len(system.drive_rows)))
     reactions = d.reactions(q, lam).reshape(k, len(d.index))
     for i, rows in enumerate(system.drive_rows):
         force[:, i] = reactions[:, rows[:2] - first]
@@ -245,7 +253,7 @@ def _output_json(results: Results, i: int) -> dict:
             {
                 **_coordinates(d.point),
                 "force": results.drive_force[i, j].tolist(),
-                "moment": float(results.drive_moment[i, j]),
+                "moment": results.drive_moment[i, j].tolist(),
             }  # fmt: skip
             for j, d in enumerate(structure.drives)
         ],
