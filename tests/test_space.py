@@ -451,3 +451,120 @@ def test_a_model_file_drives_a_slope_about_an_axis_in_space(tmp_path):
     assert abs(moment[-1, 0] @ slope) < 1e-9 * np.linalg.norm(moment[-1, 0]) * np.linalg.norm(slope)
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert len(summary["outputs"][-1]["drives"][0]["moment"]) == 3
+
+
+def residual(system: ancf.System, q: np.ndarray, lam: np.ndarray, t: float, load_factor: float) -> np.ndarray:
+    """R = [F_int - load_factor F_ext + C_q^T lam, C] at q, lam and time t (unscaled)."""
+    R = np.zeros(system.N)
+    evaluate(system.equations(), q, q, lam, 1.0, 0.0, load_factor, t, R, R[:0], False, False)
+    return R
+
+
+@pytest.mark.parametrize("build", [l_frame, tripod_top, collinear], ids=["L", "tripod", "collinear"])
+def test_newtons_matrix_in_space_is_the_derivative_of_the_residual(build):
+    """K + lam C_qq and C_q (with every kind of the space: slope directions or parallel slopes with
+    their length ratios, a drive turning a slope about an axis, the elements) against central
+    differences of the residual at a deformed state with nonzero multipliers; and a moment's
+    tangent, whose matrix is the symmetric part of its derivative."""
+    from ancf.time_functions import TimeFunction
+
+    s = build("constraint")
+    first = s.members[0]
+    s.add_drive(first.start, x=TimeFunction.rate(0.1), angle=TimeFunction.rate(0.4), axis=(0.3, 0.2, 1.0))
+    s.add_moment(s.members[-1].end, (1.0, -2.0, 0.5))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the moment's part along the axis
+        system = ancf.System(s)
+    rng = np.random.default_rng(11)
+    q = system.q0 + 0.02 * rng.standard_normal(system.n)
+    lam = rng.standard_normal(system.m)
+    t, h = 0.7, 1e-6
+    for load_factor in (0.0, 1.0):
+        K, C_q = (M.toarray() for M in system.tangent_and_jacobian(q, lam, t, load_factor))
+        D = np.zeros((system.N, system.n))
+        for i in range(system.n):
+            e = np.zeros(system.n)
+            e[i] = h
+            D[:, i] = (residual(system, q + e, lam, t, load_factor) - residual(system, q - e, lam, t, load_factor)) / (
+                2 * h
+            )
+        scale = np.abs(D).max()
+        # the elements' and constraints' share is symmetric; the moment's (load_factor 1) is not,
+        # and Newton's matrix holds its symmetric part
+        assert np.abs(K - 0.5 * (D[: system.n] + D[: system.n].T)).max() < 1e-6 * scale
+        if load_factor == 0.0:
+            assert np.abs(D[: system.n] - D[: system.n].T).max() < 1e-6 * scale
+        assert np.abs(C_q - D[system.n :]).max() < 1e-6 * scale
+
+
+def test_a_cable_sags_under_its_weight_as_the_elastic_catenary():
+    """A 2 mm steel cable of 10 m pinned at both ends (no slack) under its weight sags as the elastic
+    catenary (Irvine, Cable Structures, 1981: extensible, no bending) says, to 5e-4: left out of
+    that solution are the cable's bending stiffness (boundary layers of sqrt(EI / H) = 1.7 cm at
+    the supports) and the difference of Green-Lagrange and engineering strain (the strain is 8e-5)."""
+    from scipy.optimize import brentq
+
+    L, g = 10.0, 9.81
+    s = ancf.Structure(dimension=3)
+    s.add_member("cable", (0, 0, 0), (L, 0, 0), elements=32, section=ancf.Section.circle(0.002),
+                 material=ancf.Material(2e11, 7800.0))  # fmt: skip
+    s.add_support((0, 0, 0), "pinned")
+    s.add_support((L, 0, 0), "pinned")
+    s.set_gravity((0, 0, -g))
+    system = ancf.System(s)
+    sag = -ancf.point_position(system, ancf.solve_static(system, load_steps=20).q, (L / 2, 0, 0))[2]
+    w, EA = s.members[0].rho_A * g, s.members[0].EA
+    V = w * L / 2  # each support's vertical reaction; the unstretched length is the span
+
+    def x(H, p):  # where the point at unstretched arc length p lies, for the horizontal force H
+        return H * p / EA + H / w * (math.asinh((w * p - V) / H) + math.asinh(V / H))
+
+    H = brentq(lambda H: x(H, L) - L, 1e-6, 1e6)
+    p = L / 2
+    exact = -(w * p * p / (2 * EA) - V * p / EA) - H / w * (
+        math.sqrt(1 + (V / H) ** 2) - math.sqrt(1 + ((V - w * p) / H) ** 2)
+    )
+    assert sag == pytest.approx(abs(exact), rel=5e-4)
+
+
+def test_a_kinked_pendulum_in_space_keeps_its_energy_and_its_joint():
+    """Two cables joined rigidly at a kink out of any coordinate plane (method C), pinned at one end,
+    falling under gravity: with rho_inf = 1 (no numerical dissipation) the energy error of
+    generalized-alpha falls four times with half the step (second order), below 1e-4 of the
+    kinetic energy at h = 1 ms, and the joint's constraints hold to round-off."""
+    s = ancf.Structure(dimension=3, joint_method="constraint")
+    s.add_member("a", (0, 0, 0), (0.5, 0, 0), elements=4, width=0.01, height=0.01, E=2e9, density=7800.0)
+    s.add_member("b", (0.5, 0, 0), (0.5, 0.3, 0.2), elements=4, width=0.01, height=0.01, E=2e9, density=7800.0)
+    s.add_support((0, 0, 0), "pinned")
+    s.set_gravity((0, 0, -9.81))
+    system = ancf.System(s)
+    errors = []
+    for h in (1e-3, 5e-4):
+        tr = ancf.solve_dynamic(system, 0.5, h, ancf.GeneralizedAlpha(1.0), ancf.Newton(rtol=1e-10, xtol=1e-12),
+                                output_times=np.linspace(0, 0.5, 11))  # fmt: skip
+        errors.append(np.abs(tr.total_energy - tr.total_energy[0]).max())
+        assert np.abs(tr.constraint_residual).max() < 1e-12
+    assert errors[0] < 1e-4 * tr.kinetic.max()
+    assert 3.5 < errors[0] / errors[1] < 4.5
+
+
+def test_modes_in_space_contain_the_planar_ones_and_a_cantilevers_bend_both_ways_alike():
+    """The example portal frame turned into an oblique plane: every planar natural frequency is one
+    of its modes in space (to 1e-10), beside its out-of-plane ones. A cantilever of cables in space,
+    its own reference: each Euler-Bernoulli bending frequency (beta L = 1.8751, 4.6941, 7.8548, ...)
+    twice, once per bending plane, to 1e-4 on 16 elements."""
+    from ancf.io import read_model
+
+    planar = read_model(Path(__file__).resolve().parents[1] / "examples" / "portal_modes.toml").structure
+    in_plane = ancf.linear_modes(ancf.System(planar), 8).frequency
+    in_space = ancf.linear_modes(ancf.System(planar.in_space(rotation_about((1, 2, 3), 1.1))), 16).frequency
+    assert max(np.abs(in_space - f).min() / f for f in in_plane) < 1e-10
+    assert in_space[0] < 0.9 * in_plane[0]  # the portal sways out of its plane first
+
+    s = ancf.Structure(dimension=3)
+    s.add_member("c", (0, 0, 0), (0.0, 0.6, 0.8), elements=16, **STEEL)  # 1 m, along an oblique axis
+    s.add_support((0, 0, 0), "clamped")
+    frequency = ancf.linear_modes(ancf.System(s), 6).frequency
+    m = s.members[0]
+    exact = np.array([1.875104069, 4.694091133, 7.854757438]) ** 2 / (2 * math.pi) * math.sqrt(m.EI / m.rho_A)
+    np.testing.assert_allclose(frequency, np.repeat(exact, 2), rtol=1e-4)
