@@ -568,3 +568,30 @@ def test_modes_in_space_contain_the_planar_ones_and_a_cantilevers_bend_both_ways
     m = s.members[0]
     exact = np.array([1.875104069, 4.694091133, 7.854757438]) ** 2 / (2 * math.pi) * math.sqrt(m.EI / m.rho_A)
     np.testing.assert_allclose(frequency, np.repeat(exact, 2), rtol=1e-4)
+
+
+def test_plots_and_animations_of_a_structure_in_space(tmp_path):
+    """`ancf plot` draws a structure in space in three orthographic views and a perspective one,
+    `ancf animate` in perspective, every output instant a frame; a sweep collects its points' x, y, z."""
+    from PIL import Image
+
+    from ancf.cli import main
+    from ancf.sweep.collect import Collect, collected_values
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "pendulum_3d.toml"
+    out = tmp_path / "out"
+    assert main(["run", str(example), "--out", str(out), "--quiet"]) == 0
+    assert main(["plot", str(out / "results.h5"), "--out", str(tmp_path / "fig")]) == 0
+    assert main(["animate", str(out / "results.h5"), "--out", str(tmp_path / "a.gif")]) == 0
+    with Image.open(tmp_path / "a.gif") as gif:
+        assert gif.n_frames == 5
+    import matplotlib.image
+
+    assert matplotlib.image.imread(tmp_path / "fig" / "shape.png").shape[1] > 1000  # the four views
+    from ancf.io import read_model
+
+    model = read_model(example)
+    results = model.solve()
+    values = collected_values(results, Collect(points=((1.0, 0.0, 0.0),)))
+    tip = ancf.point_position(model.system, results.q[-1], (1.0, 0.0, 0.0))
+    assert [values[f"{axis}[1,0,0]@end"] for axis in "xyz"] == pytest.approx(tip.tolist(), abs=0)

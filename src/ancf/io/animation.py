@@ -46,18 +46,29 @@ def animate(results_file: Path, out: Path, scale: float = 1.0, fps: int = 20, ma
     every = np.vstack([np.vstack(frame) for frame in frames] + reference)
     low, high = every.min(axis=0), every.max(axis=0)
     margin = 0.05 * max(high - low) + 1e-12
-    fig, ax = plt.subplots(figsize=(6, 5.5), layout="constrained")
+    space = every.shape[1] == 3  # in space a perspective view
+    fig = plt.figure(figsize=(6, 5.5), layout="constrained")
+    ax = fig.add_subplot(projection="3d" if space else None)
     for r in reference:
-        ax.plot(r[:, 0], r[:, 1], "k--", lw=0.8)
-    lines = [ax.plot([], [], color="C0", lw=1.5)[0] for _ in members]
-    ax.set(xlim=(low[0] - margin, high[0] + margin), ylim=(low[1] - margin, high[1] + margin), aspect="equal")
+        ax.plot(*r.T, "k--", lw=0.8)
+    lines = [ax.plot(*np.zeros((every.shape[1], 0)), color="C0", lw=1.5)[0] for _ in members]
+    ax.set(xlim=(low[0] - margin, high[0] + margin), ylim=(low[1] - margin, high[1] + margin))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
+    if space:
+        ax.set(zlim=(low[2] - margin, high[2] + margin))
+        ax.set_zlabel("z [m]")
+        ax.set_box_aspect(np.maximum(high - low, 0.1 * max(high - low)) + 2 * margin)
+    else:
+        ax.set_aspect("equal")
     heading = title if scale == 1 else f"{title} (displacements x {scale:g})"
 
     def draw(k):
         for line, p in zip(lines, frames[k]):
-            line.set_data(p[:, 0], p[:, 1])
+            if space:
+                line.set_data_3d(p[:, 0], p[:, 1], p[:, 2])
+            else:
+                line.set_data(p[:, 0], p[:, 1])
         ax.set_title(f"{heading}\n{label[k]}")
         return lines
 
@@ -77,7 +88,7 @@ def _mode_frames(f, shapes, reference) -> tuple[list, list[str]]:
     """Each mode through one period (FRAMES_PER_MODE frames), its largest displacement
     MODE_AMPLITUDE of the structure's size."""
     every = np.vstack(reference)
-    amplitude = MODE_AMPLITUDE * max(np.ptp(every[:, 0]), np.ptp(every[:, 1]))
+    amplitude = MODE_AMPLITUDE * np.ptp(every, axis=0).max()
     frequency = f["modes"]["frequency"][:]
     frames, label = [], []
     for k, hz in enumerate(frequency):

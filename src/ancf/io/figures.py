@@ -29,14 +29,18 @@ def _axes(fig, rows: int, columns: int, index: int, space: bool):
     return fig.add_subplot(rows, columns, index, projection="3d" if space else None)
 
 
-def _frame_shape(ax, points: np.ndarray) -> None:
-    """Equal scales on every axis, labelled: in the plane an equal aspect, in space a box shaped
-    like the points' extent (its thin sides at least a tenth of the longest)."""
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    if points.shape[1] == 2:
+def _frame_shape(ax, points: np.ndarray, axes_of=(0, 1)) -> None:
+    """Equal scales on every axis, labelled with the coordinates shown (axes_of: which two, None
+    for a perspective view in space): a flat view an equal aspect, a perspective a box shaped like
+    the points' extent (its thin sides at least a tenth of the longest)."""
+    names = "xyz"
+    if axes_of is not None and points.shape[1] == 2:
+        ax.set_xlabel(f"{names[axes_of[0]]} [m]")
+        ax.set_ylabel(f"{names[axes_of[1]]} [m]")
         ax.set_aspect("equal")
         return
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     extent = np.ptp(points, axis=0)
     ax.set_box_aspect(np.maximum(extent, 0.1 * extent.max()))
@@ -103,20 +107,26 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
         fig.savefig(written[-1], dpi=120)
         plt.close(fig)
 
-        fig = plt.figure(figsize=(6, 5.5), layout="constrained")
-        ax = _axes(fig, 1, 1, 1, space)
-        drawn = []
-        for k, name in enumerate(members):
-            g = f["members"][name]["shape"]
-            ref = g["reference_position"][:]
-            ax.plot(*ref.T, "k--", lw=0.8, label="undeformed" if k == 0 else None)
-            drawn.append(ref)
-            for j, i in enumerate(shown):
-                p = ref + scale * (g["position"][i] - ref)
-                ax.plot(*p.T, color=f"C{j}", label=_label(f, i) if k == 0 else None)
-                drawn.append(p)
-        _frame_shape(ax, np.vstack(drawn))
-        ax.set_title(title if scale == 1 else f"{title} (displacements x {scale:g})")
+        # in the plane one view; in space the three orthographic views and a perspective one
+        views = [(0, 1)] if not space else [(0, 1), (0, 2), (1, 2), None]
+        fig = plt.figure(figsize=(6, 5.5) if not space else (10, 9), layout="constrained")
+        for v, axes_of in enumerate(views):
+            ax = _axes(fig, 1 if not space else 2, 1 if not space else 2, v + 1, axes_of is None)
+            drawn = []
+            for k, name in enumerate(members):
+                g = f["members"][name]["shape"]
+                ref = g["reference_position"][:]
+                seen = ref if axes_of is None else ref[:, axes_of]
+                ax.plot(*seen.T, "k--", lw=0.8, label="undeformed" if k == 0 and v == 0 else None)
+                drawn.append(seen)
+                for j, i in enumerate(shown):
+                    p = ref + scale * (g["position"][i] - ref)
+                    p = p if axes_of is None else p[:, axes_of]
+                    ax.plot(*p.T, color=f"C{j}", label=_label(f, i) if k == 0 and v == 0 else None)
+                    drawn.append(p)
+            _frame_shape(ax, np.vstack(drawn), axes_of)
+        heading = title if scale == 1 else f"{title} (displacements x {scale:g})"
+        fig.suptitle(heading) if space else ax.set_title(heading)
         fig.legend(loc="outside lower center", ncols=4, fontsize="small")  # beside the structure, not over it
         written.append(out / "shape.png")
         fig.savefig(written[-1], dpi=120)
@@ -211,7 +221,7 @@ def _modes_figure(f, members: list[str], title: str, path: Path) -> Path:
             ax.plot(*base.T, "k--", lw=0.8)
             ax.plot(*moved.T, color="C0")
             drawn += [base, moved]
-        _frame_shape(ax, np.vstack(drawn))
+        _frame_shape(ax, np.vstack(drawn), None if ref.shape[1] == 3 else (0, 1))
         ax.set_title(f"mode {k + 1}: {frequency[k]:.4g} Hz")
     fig.suptitle(f"{title}: mode shapes (dashed: the state they are about)")
     fig.savefig(path, dpi=120)

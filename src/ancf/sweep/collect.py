@@ -21,7 +21,7 @@ class Collect:
 
     times: tuple[float, ...] | None = None
     joint_strains: bool = True
-    points: tuple[tuple[float, float], ...] = ()
+    points: tuple[tuple[float, ...], ...] = ()  # [x, y], or [x, y, z] in space
     energies: bool = True
     statistics: bool = True
     frequencies: bool = True
@@ -39,10 +39,10 @@ def collected_values(results, collect: Collect) -> dict[str, float]:
             for j, (member, end) in enumerate(zip(sides.member, sides.end)):
                 values[f"strain[{member}.{end}]@{at}"] = float(sides.strain[i, j])
                 values[f"force_strain[{member}.{end}]@{at}"] = float(sides.force_strain[i, j])
-        for xy in collect.points:
-            x, y = point_position(results.system, results.q[i], xy)
-            values[f"x[{xy[0]:g},{xy[1]:g}]@{at}"] = float(x)
-            values[f"y[{xy[0]:g},{xy[1]:g}]@{at}"] = float(y)
+        for point in collect.points:
+            where = ",".join(f"{c:g}" for c in point)
+            for axis, value in zip("xyz", point_position(results.system, results.q[i], point)):
+                values[f"{axis}[{where}]@{at}"] = float(value)
     if collect.energies:
         kinetic, strain, potential = (float(e[-1]) for e in (results.kinetic, results.strain, results.potential))
         values.update(

@@ -225,12 +225,12 @@ def _collect(r: _Reader, data: dict) -> Collect:
         raise r.error("collect.times", "must be a non-empty array of numbers: the output instants to collect at")
     points = table.get("points", [])
     if not isinstance(points, list) or not all(
-        isinstance(p, list) and len(p) == 2 and all(_is_number(c) for c in p) for p in points
+        isinstance(p, list) and len(p) in (2, 3) and all(_is_number(c) for c in p) for p in points
     ):
-        raise r.error("collect.points", "must be an array of points [x, y] (m)")
+        raise r.error("collect.points", "must be an array of points [x, y] (m), or [x, y, z] in space")
     return Collect(
         times=None if times is None else tuple(float(t) for t in times),
-        points=tuple((float(p[0]), float(p[1])) for p in points),
+        points=tuple(tuple(float(c) for c in p) for p in points),
         **flags,
     )
 
