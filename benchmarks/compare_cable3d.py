@@ -18,14 +18,44 @@ Cases (the Exudyn models and their data: benchmarks/exudyn_cable3d.py):
    a constant in-plane tip force k (1, -0.5, 0) N, k = 10, and an out-of-plane one (0, 0, -0.1) N
    (the mechanism, a rigid turn of b about x, plus bending), 0.5 s at h = 1e-3 s, no gravity.
 
+4. chains in space (--chains), speed and agreement side by side, generalized-alpha rho_inf = 0.8 at a
+   fixed step, Newton as compare_exudyn.py (ancf rtol 1e-8, xtol 1e-10; Exudyn the increment, 1e-10):
+   a. the reference study's stepped beam (ancf.studies.benchmarks.stepped_beam("...", 0.004, n),
+      n = 32 and 512 elements per member, 64 and 1024 in all) made spatial by
+      Structure.in_space(rotation_about((1, 2, 3), 1.1)), gravity turned alike; 2.5 s at h = 0.01 s,
+      compare_exudyn.py's span and step. Joint at B by method T (both codes: the two collinear
+      members with the same slope share one node, in Exudyn one NodePointSlope1 of both cables)
+      and method C (ancf: r'_BC - mu r'_AB = 0 with a length ratio mu; Exudyn: a node per member,
+      positions tied by 3 CoordinateConstraints and the slopes kept parallel by two rows of
+      r'_AB x r'_BC = 0, a Python user-function ObjectConnectorCoordinateVector -- same solutions).
+      Exudyn starts from a0 = 0 as in compare_exudyn.py (its consistent start diverges in the first
+      step at 512 per member here too), which moves the tip by 2.7e-3 m at 2.5 s (3.3e-2 m at 0.6 s,
+      where the beam falls fast); the "same start" rows (Exudyn consistent, 32 per member) agree to
+      3e-10 m.
+   b. a chain folded in space: members along x, y, z (0.25 m each, the folded beam's 20 mm square,
+      E = 0.1 GPa, 7000 kg/m^3), pinned at the origin, gravity (0, 0, -9.81), 0.5 s at h = 1e-3 s,
+      8 and 128 elements per member, both codes from consistent accelerations. "rigid": ancf method
+      C (one ANGLE row per kink), Exudyn the same row by a Python user function (as the L of case
+      3); "hinge" (fair to Exudyn, no user function): the positions only, ancf one shared position,
+      Exudyn two nodes tied by 3 CoordinateConstraints. The user functions cost Exudyn at least
+      13 % of its solve at 8 per member, 1 % at 128 (time inside them; the table prints it), so
+      they do not make the ratio. The codes' gap grows from round-off (1e-14 m after 0.01 s) as the
+      chains whip; at 0.3 s it falls as 1/E^2 when E is raised (measured on the hinge: 2.1e-7,
+      2.2e-9, 2.0e-11 m for E x 1, 10, 100), the strain measures' eps^2/2 difference, not the
+      Newton tests (tighter ones move neither code).
+   Printed: ancf's tip, |tip_ancf - tip_exudyn| at the end and at a mid time, both solve times and
+   the ratio Exudyn/ancf, Newton iterations and time per iteration of each code.
+
 Both codes use the "lobatto" rule (Exudyn useReducedOrderIntegration=2) and consistent initial
 accelerations; the strain measures differ (ancf (|r'|^2 - 1)/2, Exudyn |r'| - 1), so the codes
 agree to the order of the strain, not to round-off. Timed: ancf solve_static / solve_dynamic on a
 fresh System after a warm-up run (Numba compiled or loaded from its cache), median of repeats;
 Exudyn SolveStatic / SolveDynamic (building and Assemble are setup, not timed).
 
-    python benchmarks/compare_cable3d.py            # all cases (about a minute after compilation)
-    python benchmarks/compare_cable3d.py --no-l     # cases 1 and 2
+    python benchmarks/compare_cable3d.py            # all cases (about two minutes after compilation)
+    python benchmarks/compare_cable3d.py --no-l     # cases 1, 2 and 4
+    python benchmarks/compare_cable3d.py --chains   # case 4 alone (about 40 s)
+    python benchmarks/compare_cable3d.py --no-chains --no-l   # cases 1 and 2
     python benchmarks/compare_cable3d.py --stiffness-check   # also: the pendulum's gap against E
 """
 
@@ -56,6 +86,16 @@ L_K = 10.0
 L_OUT_OF_PLANE = (0.0, 0.0, -0.1)  # N at the tip of the L: drives the mechanism
 L_T_END, L_H = 0.5, 1e-3
 L_TIMES = (0.1, 0.2, 0.3, 0.4, 0.5)
+# 4. chains in space (--chains): the stepped beam as compare_exudyn.py's chains (2.5 s at h = 0.01 s), and
+# the chain folded along x, y, z (0.5 s at h = 1e-3 s); sizes in elements per member, repeats by size
+CHAIN_T_END, CHAIN_H = 2.5, 0.01
+CHAIN_SIZES = (32, 512)
+CHAIN_METHODS = ("transformation", "constraint")
+FOLDED_T_END, FOLDED_H = 0.5, 1e-3
+FOLDED_TIMES = (0.3, 0.5)
+FOLDED_SIZES = (8, 128)
+FOLDED_JOINTS = (("constraint", "rigid"), ("hinge", "hinge"))  # (ancf joint_method, Exudyn joint)
+CHAIN_REPEATS = {8: (3, 3), 32: (3, 3), 128: (2, 1), 512: (2, 1)}  # (ancf, Exudyn) timed runs
 
 
 # --- ancf's models --------------------------------------------------------------------------------
@@ -225,6 +265,236 @@ def warm_up():
     X.run_cantilever(1.0, load_steps=1)
 
 
+# --- 4. chains in space -----------------------------------------------------------------------------
+def chain_rotation():
+    import ancf
+
+    return ancf.geometry.rotation_about((1.0, 2.0, 3.0), 1.1)
+
+
+def stepped_3d(method: str, n: int):
+    """The reference study's stepped beam (H2 = 0.004 m, n elements per member) in the plane turned by
+    chain_rotation(), by Structure.in_space (gravity turned alike)."""
+    from ancf.studies.benchmarks import stepped_beam
+
+    return stepped_beam(method, X.STEPPED_H2, n).in_space(chain_rotation())
+
+
+def folded_3d(method: str, n: int):
+    """Members a, b, c along x, y, z (FOLDED3D), pinned at the origin, gravity FOLDED3D_GRAVITY;
+    method "constraint" (rigid, method C) or "hinge" at both kinks."""
+    import ancf
+
+    d = dict(X.FOLDED3D, elements=n)
+    s = ancf.Structure(dimension=3, joint_method=method)
+    p = np.zeros(3)
+    for name, direction in zip("abc", X.FOLDED3D_DIRECTIONS):
+        q = p + d["length"] * np.asarray(direction, float)
+        _member(s, name, tuple(p), tuple(q), d)
+        p = q
+    s.add_support((0.0, 0.0, 0.0), "pinned")
+    s.set_gravity(X.FOLDED3D_GRAVITY)
+    return s
+
+
+def stepped_points():
+    R = chain_rotation()
+    return {"tip": tuple(R @ [X.SB.L_AB + X.SB.L_BC, 0.0, 0.0]), "B": tuple(R @ [X.SB.L_AB, 0.0, 0.0])}
+
+
+def folded_points():
+    L = X.FOLDED3D["length"]
+    return {"tip": (L, L, L), "J1": (L, 0.0, 0.0), "J2": (L, L, 0.0)}
+
+
+def ancf_chain(structure, points: dict, t_end: float, h: float, times, repeats: int) -> dict:
+    """Median solve_dynamic time on a fresh System (generalized-alpha rho_inf = RHO_INF, ANCF_NEWTON,
+    consistent initial accelerations), the positions of the named points at the output times."""
+    import ancf
+
+    times = sorted(set(times) | {t_end})
+    walls, out = [], None
+    for _ in range(repeats):
+        system = ancf.System(structure, "lobatto")
+        t0 = time.perf_counter()
+        try:
+            tr = ancf.solve_dynamic(
+                system, t_end, h, ancf.GeneralizedAlpha(rho_inf=RHO_INF), ancf.Newton(**ANCF_NEWTON), output_times=times
+            )
+        except ancf.SolverError as err:
+            return {"ok": False, "error": f"{type(err).__name__}: {err}", "solve_wall_time_s": time.perf_counter() - t0}
+        walls.append(time.perf_counter() - t0)
+        out = {
+            "ok": bool(tr.completed),
+            "error": tr.message,
+            "positions": {
+                name: {float(t): [float(x) for x in ancf.point_position(system, tr.q[tr.index(t)], p)] for t in times}
+                for name, p in points.items()
+            },
+            "newton_iterations": int(tr.n_iterations_all),
+            "halvings": int(tr.n_step_reductions),
+            "n_unknowns": system.N,
+            "max_constraint_residual": float(np.max(tr.constraint_residual)) if tr.constraint_residual.size else 0.0,
+            "linear_solver": system.linear_solver().describe(),
+        }
+    out["solve_wall_time_s"] = statistics.median(walls)
+    return out
+
+
+def exudyn_chain(run, repeats: int, **kw) -> dict:
+    """Median SolveDynamic time of `repeats` runs of the Exudyn model `run`; the last run's results."""
+    rs = [run(**kw) for _ in range(repeats)]
+    r = rs[-1]
+    r["solve_wall_time_s"] = statistics.median(x["solve_wall_time_s"] for x in rs)
+    r["callback_s"] = statistics.median(x["callback_s"] for x in rs)
+    return r
+
+
+def chain_warm_up():
+    """Compile (or load) ancf's kernels of the chain cases: a few steps of each kind on a tiny mesh."""
+    for method in CHAIN_METHODS:
+        ancf_chain(stepped_3d(method, 4), stepped_points(), 0.05, CHAIN_H, (), 1)
+    for method, _ in FOLDED_JOINTS:
+        ancf_chain(folded_3d(method, 2), folded_points(), 0.01, FOLDED_H, (), 1)
+    X.run_stepped_beam(4, "constraint", t_end=0.05, output_times=(0.05,))
+    X.run_folded3d(2, "rigid", t_end=0.01, output_times=(0.01,))
+
+
+def _pt(p):
+    return "(" + ", ".join(f"{v:+.7f}" for v in p) + ")" if p is not None else "failed"
+
+
+def chain_header():
+    print(
+        f"{'case':<26} {'n/m':>4} {'ancf N':>6} {'Exu N':>6} {'ancf tip (x, y, z) [m]':<33} "
+        f"{'|d tip| [m]':>11} {'|d| mid':>9} {'ancf [s]':>8} {'Exu [s]':>8} {'Exu/ancf':>8} "
+        f"{'its a/E':>11} {'ms/it a/E':>11} {'Exu py':>7}"
+    )
+
+
+def chain_row(case, n, pa, pb, t_end, t_mid=None, note=""):
+    """One line: ancf's tip at t_end, |tip_ancf - tip_exudyn| at t_end and at t_mid, the solve
+    times and their ratio, the Newton iterations, the time per iteration, and the share of
+    Exudyn's solve spent inside the Python user functions (a lower bound)."""
+
+    def tip(r, t):
+        return r["positions"]["tip"].get(t) if r["ok"] else None
+
+    a, b = tip(pa, t_end), tip(pb, t_end)
+    d = math.dist(a, b) if a is not None and b is not None else float("nan")
+    dm = float("nan")
+    if t_mid is not None and tip(pa, t_mid) is not None and tip(pb, t_mid) is not None:
+        dm = math.dist(tip(pa, t_mid), tip(pb, t_mid))
+    ta, tb = pa["solve_wall_time_s"], pb["solve_wall_time_s"]
+    ia, ib = pa.get("newton_iterations") or 0, pb.get("newton_iterations") or 0
+    nb = f"{pb['n_ode2']}+{pb['n_ae']}"
+    py = pb.get("callback_s", 0.0) / tb if tb else float("nan")
+    print(
+        f"{case:<26} {n:>4} {pa.get('n_unknowns', 0):>6} {nb:>6} {_pt(a):<33} {d:11.3e} {dm:9.2e} {ta:8.3f} "
+        f"{tb:8.3f} {tb / ta:8.1f} {ia:>5}/{ib:<5} {1e3 * ta / max(ia, 1):5.3f}/{1e3 * tb / max(ib, 1):<5.3f} "
+        f"{100 * py:6.1f}%{note}",
+        flush=True,
+    )
+    return {
+        "case": case,
+        "n": n,
+        "ancf_tip": a,
+        "exudyn_tip": b,
+        "diff": d,
+        "diff_mid": dm,
+        "ancf_s": ta,
+        "exudyn_s": tb,
+        "ratio": tb / ta,
+        "ancf_its": ia,
+        "exudyn_its": ib,
+        "exudyn_python": py,
+    }
+
+
+def chains(a) -> list:
+    """Case 4: the chains in space, ancf against Exudyn, side by side."""
+    R = chain_rotation()
+    if not np.allclose(R, X.chain_rotation(), atol=1e-14):
+        raise RuntimeError("the Exudyn models' rotation is not ancf.geometry.rotation_about((1, 2, 3), 1.1)")
+    sizes = a.chain_sizes or CHAIN_SIZES
+    fsizes = a.folded_sizes or FOLDED_SIZES
+    print()
+    print(
+        f"4 chains in space. a: the stepped beam (H2 = {X.STEPPED_H2} m) in the plane turned by "
+        f"rotation_about((1, 2, 3), 1.1), pinned at A, falling, {CHAIN_T_END} s at h = {CHAIN_H} s; T: one "
+        "node at B shared by both members (collinear, one slope) in both codes; C: ancf r'_BC - mu r'_AB = 0 "
+        "(a length ratio mu), Exudyn a node per member, positions tied, two rows of r'_AB x r'_BC = 0 by a "
+        "Python user function. b: members along x, y, z (0.25 m, 20 mm square, E = 0.1 GPa), pinned at the "
+        f"origin, gravity (0, 0, -9.81), {FOLDED_T_END} s at h = {FOLDED_H} s; rigid: ancf method C (one ANGLE "
+        "row per kink), Exudyn the same row by a Python user function; hinge: positions only (ancf shares the "
+        "position, Exudyn ties two nodes by 3 CoordinateConstraints: no user function). Both: generalized-"
+        f"alpha rho_inf = {RHO_INF}, fixed step, lobatto rule; times: the solves (median), after warm-up."
+    )
+    print(
+        "Exudyn starts the stepped beam from a0 = 0 (as compare_exudyn.py: its consistent start diverges in "
+        "the first step from 512 elements per member), ancf from consistent accelerations: that alone moves "
+        "the tip by about 3e-3 m at 2.5 s; the rows 'same start' run Exudyn consistent at the smallest size. "
+        "The folded chains start consistent in both codes."
+    )
+    print(
+        "N: unknowns (Exudyn ODE2 + algebraic); |d| mid: at 0.6 s (stepped) or 0.3 s (folded); its: Newton "
+        "iterations; Exu py: share of Exudyn's solve inside the Python user functions (a lower bound)."
+    )
+    rows = []
+    chain_header()
+    pts = stepped_points()
+    for method in CHAIN_METHODS:
+        for n in sizes:
+            ra_, rb_ = CHAIN_REPEATS.get(n, (1, 1))
+            ra_, rb_ = min(ra_, a.repeats), min(rb_, a.repeats)
+            pa = ancf_chain(stepped_3d(method, n), pts, CHAIN_T_END, CHAIN_H, (0.6,), ra_)
+            kw = dict(
+                elements_per_member=n,
+                method=method,
+                t_end=CHAIN_T_END,
+                h=CHAIN_H,
+                rho_inf=RHO_INF,
+                output_times=(0.6, CHAIN_T_END),
+            )
+            pb = exudyn_chain(X.run_stepped_beam, rb_, compute_initial_accelerations=False, **kw)
+            rows.append(chain_row(f"4a stepped {method[0].upper()}", n, pa, pb, CHAIN_T_END, 0.6))
+            if n == min(sizes):
+                ps = exudyn_chain(X.run_stepped_beam, rb_, compute_initial_accelerations=True, **kw)
+                rows.append(chain_row(f"   same start {method[0].upper()}", n, pa, ps, CHAIN_T_END, 0.6))
+            if pa["ok"] and pb["ok"]:
+                tip_a = np.asarray(pa["positions"]["tip"][CHAIN_T_END])
+                tip_b = np.asarray(pb["positions"]["tip"][CHAIN_T_END])
+                print(
+                    f"{'':<26} out of the plane (R^T tip)_z: ancf {(R.T @ tip_a)[2]:+.1e} m, Exudyn "
+                    f"{(R.T @ tip_b)[2]:+.1e} m; ancf {pa['linear_solver']}, "
+                    f"max |C| {pa['max_constraint_residual']:.1e}, {pa['halvings']} halvings"
+                )
+    fpts = folded_points()
+    for method, joint in FOLDED_JOINTS:
+        for n in fsizes:
+            ra_, rb_ = CHAIN_REPEATS.get(n, (1, 1))
+            ra_, rb_ = min(ra_, a.repeats), min(rb_, a.repeats)
+            pa = ancf_chain(folded_3d(method, n), fpts, FOLDED_T_END, FOLDED_H, FOLDED_TIMES, ra_)
+            pb = exudyn_chain(
+                X.run_folded3d,
+                rb_,
+                elements_per_member=n,
+                joint=joint,
+                t_end=FOLDED_T_END,
+                h=FOLDED_H,
+                rho_inf=RHO_INF,
+                output_times=FOLDED_TIMES,
+            )
+            rows.append(chain_row(f"4b folded xyz {joint}", n, pa, pb, FOLDED_T_END, FOLDED_TIMES[0]))
+    print(
+        "|d| grows along the run from round-off (about 1e-14 m after 0.01 s): the two codes solve the same "
+        "discrete equations up to the strain measure (ancf (|r'|^2 - 1)/2, Exudyn |r'| - 1), a difference of "
+        "eps^2/2 that the whipping chains amplify (at 0.3 s it falls as 1/E^2 with E raised; tighter Newton "
+        "tests move neither code: see the docstring)."
+    )
+    return rows
+
+
 # --- the table ---------------------------------------------------------------------------------------
 def _fmt(p):
     return "(" + ", ".join(f"{v:+.6f}" for v in p) + ")" if p is not None else "failed"
@@ -263,6 +533,10 @@ def main(argv=None) -> int:
         help="also the pendulum to 0.25 s with E x 1, 10, 100 (the codes' gap should shrink with the strain)",
     )
     ap.add_argument("--repeats", type=int, default=3, help="timed repeats of each static case (the pendulum: 2)")
+    ap.add_argument("--chains", action="store_true", help="case 4 alone: the chains in space (about a minute)")
+    ap.add_argument("--no-chains", action="store_true", help="leave out case 4")
+    ap.add_argument("--chain-sizes", type=int, nargs="+", help=f"4a: elements per member (default {CHAIN_SIZES})")
+    ap.add_argument("--folded-sizes", type=int, nargs="+", help=f"4b: elements per member (default {FOLDED_SIZES})")
     a = ap.parse_args(argv)
 
     exu = import_exudyn()
@@ -272,8 +546,14 @@ def main(argv=None) -> int:
     if not exu.config.Version().startswith(EXUDYN_VERSION):
         print(f"warning: Exudyn {exu.config.Version()} is not the {EXUDYN_VERSION} this was set up for")
     t0 = time.perf_counter()
-    warm_up()
+    if not a.chains:
+        warm_up()
+    if not a.no_chains:
+        chain_warm_up()
     print(f"warm-up (Numba compile or cache load, Exudyn import): {time.perf_counter() - t0:.1f} s")
+    if a.chains:
+        chains(a)
+        return 0
     print("|d|: distance of the two codes' points; |u|: displacement of ancf's point from its reference; times: solves")
     rows = []
     header()
@@ -403,6 +683,8 @@ def main(argv=None) -> int:
                 )
             else:
                 print(f"  {label}: ancf failed: {da['error'][:400]}; Exudyn {'ok' if db['ok'] else db['error']}")
+    if not a.no_chains:
+        chains(a)
     return 0
 
 

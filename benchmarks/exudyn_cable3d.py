@@ -26,6 +26,12 @@ models follow (its docstring says why each setting is as it is):
   so ``ObjectJointGeneric`` are not available on ``ObjectANCFCable``: the element gives no
   rotation, GetAngularVelocity is "not implemented"; a linear ``CoordinateVector`` connector
   cannot express the angle between two slopes that both turn.)
+* chains in space (case 4 of compare_cable3d.py): the stepped beam in an inclined plane
+  (run_stepped_beam; method T: the collinear members share one node at B, their common slope;
+  method C: a node per member, positions tied, two components of r'_a x r'_b = 0 by a Python
+  user-function ``ObjectConnectorCoordinateVector``, slopes_parallel) and a chain folded along
+  x, y, z (run_folded3d; rigid: the ANGLE row by user function as the L; hinge: the positions
+  tied only). The time spent inside the Python user functions is counted (callback_s).
 * statics: ``SolveStatic``, equal load steps, full Newton on the weighted increment
   (``residualMode=1``, relTol = absTol = 1e-10).
 * dynamics: generalized-alpha (Arnold/Bruels, index 3, rho_inf as given), fixed step, full Newton
@@ -43,6 +49,7 @@ import math
 import time
 import warnings
 
+import exudyn_stepped_beam as SB
 import numpy as np
 from exudyn_stepped_beam import EXUDYN_VERSION, exudyn_module_name, import_exudyn
 
@@ -68,6 +75,18 @@ GRAVITY = (0.0, 0.0, -9.81)
 L_FRAME = dict(length=1.0, width=0.01, height=0.01, E=2.0e11, density=7800.0, elements=8)
 L_FORCE = (1.0, -0.5, 0.0)  # N, times the load factor k
 
+# 4. chains in space (compare_cable3d.py --chains):
+#    a. the reference study's stepped beam (ancf.studies.benchmarks.stepped_beam, H2 = 0.004 m, the data of
+#       exudyn_stepped_beam.py) in the plane turned by CHAIN_ROTATION: A at the origin, AB and BC along
+#       CHAIN_ROTATION @ e_x, pinned at A, gravity CHAIN_ROTATION @ (0, -9.81, 0)
+STEPPED_H2 = 0.004
+#    b. a chain folded in space: members a along +x, b along +y, c along +z, each FOLDED3D["length"],
+#       the material and section of the reference study's folded beam (ancf.studies.benchmarks.FOLDED),
+#       pinned at the origin, gravity FOLDED3D_GRAVITY; joints rigid (method C) or hinges (positions only)
+FOLDED3D = dict(length=0.25, width=0.02, height=0.02, E=0.1e9, density=7000.0)
+FOLDED3D_DIRECTIONS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+FOLDED3D_GRAVITY = (0.0, 0.0, -9.81)
+
 NEWTON = dict(residual_mode=1, per_coordinate=True, rel_tol=1e-10, abs_tol=1e-10, max_iter=25)
 
 
@@ -91,6 +110,8 @@ class _Model:
         self.ground = mbs.AddNode(ii.NodePointGround(referenceCoordinates=[0.0, 0.0, 0.0]))
         self.ground_marker = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=self.ground, coordinate=0))
         self.elements: list[int] = []
+        self._marker_checks: list = []  # (first coordinates seen, reference, connector) of each user connector
+        self.callback_s, self.callback_calls = 0.0, 0  # time inside the Python user functions, their calls
 
     def chain(self, start, direction, d: dict, node0=None, omega=None, about=(0.0, 0.0, 0.0)):
         """A straight cable of d["elements"] elements from start along the unit direction; node0: its
@@ -160,66 +181,119 @@ class _Model:
         m = mbs.AddMarker(ii.MarkerNodePosition(nodeNumber=node))
         mbs.AddLoad(ii.LoadForceVector(markerNumber=m, loadVector=list(f)))
 
-    def rigid_angle(self, node_a, node_b):
-        """ancf's method C for two cables meeting at an angle: positions tied, and one ANGLE row
-        r'_a . r'_b - c |r'_a| |r'_b| = 0 (c the reference cosine) by a user-function connector."""
+    def tie_positions(self, node_a, node_b):
+        """Three CoordinateConstraints x_a = x_b, y_a = y_b, z_a = z_b (a hinge: the slopes stay free)."""
         ii, mbs = self.ii, self.mbs
         for c in (0, 1, 2):
             m0 = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_a, coordinate=c))
             m1 = mbs.AddMarker(ii.MarkerNodeCoordinate(nodeNumber=node_b, coordinate=c))
             mbs.AddObject(ii.ObjectConnectorCoordinate(markerNumbers=[m0, m1]))
+
+    def _user_connector(self, node_a, node_b, rows, constraint, jacobian):
+        """An ObjectConnectorCoordinateVector of `rows` algebraic equations on the two nodes'
+        MarkerNodeCoordinates, evaluated by the Python functions constraint(a, b) -> rows values and
+        jacobian(a, b) -> (rows, 12), a and b the nodes' slopes. The time spent inside the two
+        functions and their calls are counted (self.callback_s, self.callback_calls): a lower bound of
+        what the callbacks cost Exudyn (the crossing from C++ to Python and back is not in it)."""
+        ii, mbs = self.ii, self.mbs
         ref = np.concatenate(
             [np.asarray(mbs.GetNodeParameter(n, "referenceCoordinates"), float) for n in (node_a, node_b)]
         )
-        da, db = ref[3:6], ref[9:12]
-        cos0 = float(da @ db / (np.linalg.norm(da) * np.linalg.norm(db)))
-
         seen = []
+        clock = time.perf_counter
 
-        def slopes(q):
+        def user_constraint(mbs_, t, item, q, q_t, velocity_level):
+            t0 = clock()
             x = np.asarray(q, float)  # MarkerNodeCoordinates passes the current coordinates, reference included
-            return x[3:6], x[9:12]
-
-        def constraint(mbs_, t, item, q, q_t, velocity_level):
             if not seen:
-                seen.append(np.array(q, float))
-            a, b = slopes(q)
+                seen.append(x.copy())
+            out = constraint(x[3:6], x[9:12])
+            self.callback_s += clock() - t0
+            self.callback_calls += 1
+            return out
+
+        def user_jacobian(mbs_, t, item, q, q_t, velocity_level):
+            t0 = clock()
+            x = np.asarray(q, float)
+            J = jacobian(x[3:6], x[9:12])
+            self.callback_s += clock() - t0
+            self.callback_calls += 1
+            return J
+
+        m0 = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=node_a))
+        m1 = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=node_b))
+        connector = mbs.AddObject(
+            ii.ObjectConnectorCoordinateVector(
+                markerNumbers=[m0, m1],
+                scalingMarker0=np.zeros((rows, 6)),  # `rows` algebraic equations (the user function's)
+                scalingMarker1=np.zeros((rows, 6)),
+                constraintUserFunction=user_constraint,
+                jacobianUserFunction=user_jacobian,
+                visualization={"show": False, "color": [-1.0] * 4},
+            )
+        )
+        self._marker_checks.append((seen, ref, connector))
+        return connector
+
+    def rigid_angle(self, node_a, node_b):
+        """ancf's method C for two cables meeting at an angle: positions tied, and one ANGLE row
+        r'_a . r'_b - c |r'_a| |r'_b| = 0 (c the reference cosine) by a user-function connector."""
+        self.tie_positions(node_a, node_b)
+        ref = [np.asarray(self.mbs.GetNodeParameter(n, "referenceCoordinates"), float)[3:6] for n in (node_a, node_b)]
+        cos0 = float(ref[0] @ ref[1] / (np.linalg.norm(ref[0]) * np.linalg.norm(ref[1])))
+
+        def constraint(a, b):
             return [float(a @ b - cos0 * np.linalg.norm(a) * np.linalg.norm(b))]
 
-        def jacobian(mbs_, t, item, q, q_t, velocity_level):
-            a, b = slopes(q)
+        def jacobian(a, b):
             na, nb = np.linalg.norm(a), np.linalg.norm(b)
             J = np.zeros((1, 12))
             J[0, 3:6] = b - cos0 * nb / na * a
             J[0, 9:12] = a - cos0 * na / nb * b
             return J
 
-        m0 = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=node_a))
-        m1 = mbs.AddMarker(ii.MarkerNodeCoordinates(nodeNumber=node_b))
-        self.angle_connector = mbs.AddObject(
-            ii.ObjectConnectorCoordinateVector(
-                markerNumbers=[m0, m1],
-                scalingMarker0=np.zeros((1, 6)),  # one algebraic equation (the user function's)
-                scalingMarker1=np.zeros((1, 6)),
-                constraintUserFunction=constraint,
-                jacobianUserFunction=jacobian,
-                visualization={"show": False, "color": [-1.0] * 4},
-            )
-        )
-        self._angle_check = (seen, ref)
+        self.angle_connector = self._user_connector(node_a, node_b, 1, constraint, jacobian)
+
+    def slopes_parallel(self, node_a, node_b):
+        """Method C at a collinear joint (the slopes stay parallel, their lengths free): positions tied,
+        and two components of r'_a x r'_b = 0 by a user-function connector -- the two other than
+        the one along which r'_a is largest, chosen at every call (a . (r'_a x r'_b) = 0 makes that
+        component depend on the two others, so the pair is regular for every direction; a fixed pair
+        degenerates where the beam turns by 90 degrees). ancf's rows r'_b - mu r'_a = 0 with a length
+        ratio mu of the joint's own (ancf.constraints.slope_parallel) have the same solutions; Exudyn's
+        two-marker connector has no place for mu. The Jacobian is exact (the choice is piecewise fixed)."""
+        self.tie_positions(node_a, node_b)
+
+        def pair(a):
+            k = int(np.argmax(np.abs(a)))
+            return [c for c in range(3) if c != k]
+
+        def constraint(a, b):
+            c = np.cross(a, b)
+            return [float(c[i]) for i in pair(a)]
+
+        def skew(v):
+            return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+        def jacobian(a, b):
+            rows = pair(a)
+            J = np.zeros((2, 12))
+            J[:, 3:6] = -skew(b)[rows]  # d(a x b)/da = -[b]x
+            J[:, 9:12] = skew(a)[rows]  # d(a x b)/db = [a]x
+            return J
+
+        self._user_connector(node_a, node_b, 2, constraint, jacobian)
 
     def check_angle_marker(self):
-        """The user function takes the marker coordinates as absolute (reference + displacement), as
+        """The user functions take the marker coordinates as absolute (reference + displacement), as
         Exudyn 1.13.6 passes them for MarkerNodeCoordinates: check it at the first call, in the
         reference state. (The docs say it depends on the marker; with displacements the row would
         tie 2 r'_ref + u', a wrong joint that the joint's cosine printed by the comparison shows.)"""
-        if not hasattr(self, "_angle_check"):
-            return
-        seen, ref = self._angle_check
-        if not seen:
-            self.mbs.GetObjectOutput(self.angle_connector, self.exu.OutputVariableType.ConstraintEquation)
-        if seen and not np.allclose(seen[0], ref, atol=1e-12):
-            raise RuntimeError(f"rigid_angle: marker coordinates {seen[0]} in the reference state are not {ref}")
+        for seen, ref, connector in self._marker_checks:
+            if not seen:
+                self.mbs.GetObjectOutput(connector, self.exu.OutputVariableType.ConstraintEquation)
+            if seen and not np.allclose(seen[0], ref, atol=1e-12):
+                raise RuntimeError(f"user connector: marker coordinates {seen[0]} in the reference state are not {ref}")
 
     def position(self, node):
         return [float(v) for v in self.mbs.GetNodeOutput(node, self.exu.OutputVariableType.Position)]
@@ -372,6 +446,8 @@ def _solve_dynamic(m: _Model, nodes: dict, t_end, h, rho_inf, output_times, init
         "solve_wall_time_s": wall,
         "newton_iterations": int(it.newtonStepsCount) if it is not None else None,
         "positions": {name: {float(t): at(name, float(t)) for t in output_times} for name in nodes},
+        "callback_s": m.callback_s,
+        "callback_calls": m.callback_calls,
     }
     r.update(m.common())
     return r
@@ -440,6 +516,99 @@ def run_l_frame_dynamic(
         newton,
         verbose,
     )
+    r["setup_time_s"] = setup
+    return r
+
+
+def chain_rotation() -> np.ndarray:
+    """The rotation that takes the stepped beam's plane into space: ancf.geometry.rotation_about((1, 2, 3), 1.1)
+    (Rodrigues' formula, here without importing ancf)."""
+    n = np.array([1.0, 2.0, 3.0]) / math.sqrt(14.0)
+    K = np.array([[0.0, -n[2], n[1]], [n[2], 0.0, -n[0]], [-n[1], n[0], 0.0]])
+    return np.eye(3) + math.sin(1.1) * K + (1.0 - math.cos(1.1)) * (K @ K)
+
+
+def run_stepped_beam(
+    elements_per_member: int,
+    method: str = "transformation",
+    rotation=None,
+    t_end: float = 2.5,
+    h: float = 0.01,
+    rho_inf: float = 0.8,
+    output_times=(2.5,),
+    compute_initial_accelerations: bool = False,
+    newton=NEWTON,
+    fast: bool = True,
+    verbose: int = 0,
+) -> dict:
+    """Case 4a: the stepped beam with ObjectANCFCable in the plane of `rotation` (default
+    chain_rotation()). method "transformation": one node at B shared by AB and BC (they are collinear
+    with the same slope, so ancf's map of shared coordinates is one NodePointSlope1); "constraint": a
+    node of each member at B, positions tied, slopes kept parallel (slopes_parallel, two user-function
+    rows). By default from a0 = 0, as exudyn_stepped_beam.py (its consistent start diverges in the
+    first step from 512 elements per member at h = 0.01 s). Returns the positions of "tip" (C) and "B"."""
+    R = chain_rotation() if rotation is None else np.asarray(rotation, float)
+    ex = R[:, 0]
+    n = int(elements_per_member)
+    ab = dict(length=SB.L_AB, width=SB.WIDTH, height=SB.H1, E=SB.E_MOD, density=SB.RHO, elements=n)
+    bc = dict(ab, length=SB.L_BC, height=STEPPED_H2)
+    t_setup = time.perf_counter()
+    m = _Model(import_exudyn(fast))
+    a = m.chain((0.0, 0.0, 0.0), ex, ab)
+    if method == "transformation":
+        b = m.chain(SB.L_AB * ex, ex, bc, node0=a[-1])
+    elif method == "constraint":
+        b = m.chain(SB.L_AB * ex, ex, bc)
+        m.slopes_parallel(a[-1], b[0])
+    else:
+        raise ValueError("method must be 'transformation' or 'constraint'")
+    m.fix(a[0], (0, 1, 2))
+    m.gravity(R @ np.array([0.0, -SB.GRAVITY, 0.0]))
+    setup = time.perf_counter() - t_setup
+    r = _solve_dynamic(
+        m, {"tip": b[-1], "B": a[-1]}, t_end, h, rho_inf, output_times, compute_initial_accelerations, newton, verbose
+    )
+    r["setup_time_s"] = setup
+    return r
+
+
+def run_folded3d(
+    elements_per_member: int,
+    joint: str = "rigid",
+    t_end: float = 0.5,
+    h: float = 1e-3,
+    rho_inf: float = 0.8,
+    output_times=(0.5,),
+    compute_initial_accelerations: bool = True,
+    newton=NEWTON,
+    fast: bool = True,
+    verbose: int = 0,
+) -> dict:
+    """Case 4b: the chain folded in space (a along x, b along y, c along z), pinned at the origin,
+    falling under FOLDED3D_GRAVITY. joint "rigid": ancf's method C, a node of each member at each
+    joint, positions tied and the ANGLE row by a Python user function (rigid_angle); "hinge": the
+    positions tied only (three CoordinateConstraints, no user function). Returns the positions of
+    "tip" (the end of c) and the joints "J1", "J2"."""
+    d = dict(FOLDED3D, elements=int(elements_per_member))
+    t_setup = time.perf_counter()
+    m = _Model(import_exudyn(fast))
+    start = np.zeros(3)
+    members = []
+    for direction in FOLDED3D_DIRECTIONS:
+        members.append(m.chain(start, direction, d))
+        start = start + d["length"] * np.asarray(direction, float)
+    for left, right in zip(members, members[1:]):
+        if joint == "rigid":
+            m.rigid_angle(left[-1], right[0])
+        elif joint == "hinge":
+            m.tie_positions(left[-1], right[0])
+        else:
+            raise ValueError("joint must be 'rigid' or 'hinge'")
+    m.fix(members[0][0], (0, 1, 2))
+    m.gravity(FOLDED3D_GRAVITY)
+    setup = time.perf_counter() - t_setup
+    nodes = {"tip": members[-1][-1], "J1": members[0][-1], "J2": members[1][-1]}
+    r = _solve_dynamic(m, nodes, t_end, h, rho_inf, output_times, compute_initial_accelerations, newton, verbose)
     r["setup_time_s"] = setup
     return r
 
