@@ -23,6 +23,7 @@ compiled kernels registered for `constraint_terms` and `constraint_work` below, 
 """
 
 import numpy as np
+from numba import njit
 
 from ancf.dispatch import generic
 
@@ -59,3 +60,22 @@ def with_positions(kind, positions, n: int):
             np.broadcast_to(kind.dofs[:, :, None], (m, w, w)), np.broadcast_to(kind.dofs[:, None, :], (m, w, w))
         )
     return kind._replace(jac_pos=jac_pos, hess_pos=hess_pos)
+
+
+@njit(cache=True, inline="always")
+def add_row(c, i, C, G, lam, scale, R, data, with_tangent):
+    """Row i of kind c, of value C and gradient G on its coordinates c.dofs[i]: scale C into its
+    constraint row of R, scale lam_i G into the coordinate rows and, with_tangent, scale G into
+    both triangles of Newton's matrix (c.jac_pos), as constraint_terms asks."""
+    n = R.shape[0] - lam.shape[0]
+    li = lam[c.index[i]]
+    R[n + c.index[i]] += scale * C
+    for k in range(G.shape[0]):
+        d = c.dofs[i, k]
+        if d >= 0:
+            R[d] += scale * li * G[k]
+            if with_tangent:
+                for side in range(2):
+                    p = c.jac_pos[i, side, k]
+                    if p >= 0:
+                        data[p] += scale * G[k]

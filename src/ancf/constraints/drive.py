@@ -26,6 +26,27 @@ class DriveRow:
     label: str
 
 
+def row_motions(rows) -> tuple[np.ndarray, TimeFunctions]:
+    """For drive rows with a `motion` each (a TimeFunction or None): each row's function (m,), -1
+    for none, and the compiled functions."""
+    functions: list[TimeFunction] = [r.motion for r in rows if r.motion is not None]
+    index, k = [], 0
+    for r in rows:
+        index.append(-1 if r.motion is None else k)
+        k += r.motion is not None
+    return np.array(index, dtype=np.int64).reshape(len(rows)), time_functions(functions)
+
+
+def motion_values(kind, t: float) -> np.ndarray:
+    """(m, 3) g, g', g'' at t of every row of a drive kind (fields function, functions; zeros where a
+    row holds its value)."""
+    out = np.zeros((len(kind.index), 3))
+    for i, f in enumerate(kind.function):
+        if f >= 0:
+            out[i] = evaluate_function(kind.functions, int(f), float(t))
+    return out
+
+
 class DriveConstraint(NamedTuple):
     """Prescribed motion of a node: C = r_x - (x0 + g(t)), r_y - (y0 + g(t)), or, for its slope's
     angle, C = r'_x sin(phi) - r'_y cos(phi) with phi = theta0 + g(t) (the slope points along phi).
@@ -49,14 +70,7 @@ class DriveConstraint(NamedTuple):
     def from_rows(cls, rows: list[DriveRow], cmap, first: int) -> "DriveConstraint":
         """The drive rows, multipliers from `first`, with no matrix positions yet."""
         m = len(rows)
-        functions: list[TimeFunction] = []
-
-        def function_of(motion) -> int:
-            if motion is None:
-                return -1
-            functions.append(motion)
-            return len(functions) - 1
-
+        function, functions = row_motions(rows)
         return cls(
             first + np.arange(m, dtype=np.int64),
             np.array([r.kind for r in rows], dtype=np.int64).reshape(m),
@@ -64,19 +78,15 @@ class DriveConstraint(NamedTuple):
             np.array([cmap.T[r.block][:2, :2] for r in rows], dtype=float).reshape(m, 2, 2),
             np.array([cmap.offset[r.block][:2] for r in rows], dtype=float).reshape(m, 2),
             np.array([r.reference for r in rows], dtype=float).reshape(m),
-            np.array([function_of(r.motion) for r in rows], dtype=np.int64).reshape(m),
-            time_functions(functions),
+            function,
+            functions,
             -np.ones((m, 2, 2), dtype=np.int64),
             -np.ones((m, 0, 0), dtype=np.int64),
         )
 
     def motion(self, t: float) -> np.ndarray:
         """(m, 3) g, g', g'' of every row at t (zeros where a row holds its value)."""
-        out = np.zeros((len(self.index), 3))
-        for i, f in enumerate(self.function):
-            if f >= 0:
-                out[i] = evaluate_function(self.functions, int(f), float(t))
-        return out
+        return motion_values(self, t)
 
     def blocks(self, x: np.ndarray, rates: bool = False) -> np.ndarray:
         """(..., m, 2) each row's block (position or slope) at reduced values x (rates: no offset)."""

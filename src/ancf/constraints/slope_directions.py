@@ -24,7 +24,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import constraint_terms, constraint_work
+from ancf.constraints import add_row, constraint_terms, constraint_work
 from ancf.constraints.slope_parallel import SlopeParallelRow
 
 ANGLE, TRIPLE = 0, 1
@@ -213,27 +213,17 @@ def _work(constraints, q0, q1, t0, t1, lam0, lam1):
 def _terms(constraints, q, t, lam, scale, R, data, with_tangent):
     """The rows' terms (constraint_terms), reduced to the rows' coordinates through T."""
     c = constraints
-    n = q.shape[0]
     G = np.zeros(9)
     for i in range(c.index.shape[0]):
         C, g, H = _row(c, i, q)
         li = lam[c.index[i]]
-        R[n + c.index[i]] += scale * C
         for s in range(3):
             for a in range(3):
                 v = 0.0
                 for x in range(3):
                     v += c.T[i, s, x, a] * g[s, x]
                 G[3 * s + a] = v
-        for k in range(9):
-            d = c.dofs[i, k]
-            if d >= 0:
-                R[d] += scale * li * G[k]
-                if with_tangent:
-                    for side in range(2):
-                        p = c.jac_pos[i, side, k]
-                        if p >= 0:
-                            data[p] += scale * G[k]
+        add_row(c, i, C, G, lam, scale, R, data, with_tangent)
         if with_tangent:
             for s in range(3):
                 for t in range(3):

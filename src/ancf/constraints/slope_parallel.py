@@ -15,7 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import constraint_terms, constraint_work
+from ancf.constraints import add_row, constraint_terms, constraint_work
 
 
 @dataclass(frozen=True)
@@ -109,21 +109,11 @@ def _work(constraints, q0, q1, t0, t1, lam0, lam1):
 def _terms(constraints, q, t, lam, scale, R, data, with_tangent):
     """The rows' terms (constraint_terms): C_q^T lam, C, C_q, and lam C_qq between mu and r'_0."""
     c = constraints
-    n = q.shape[0]
     for i in range(c.index.shape[0]):
         C, G = _row(c, i, q)
-        li = lam[c.index[i]]
-        R[n + c.index[i]] += scale * C
-        for k in range(7):
-            d = c.dofs[i, k]
-            if d >= 0:
-                R[d] += scale * li * G[k]
-                if with_tangent:
-                    for side in range(2):
-                        p = c.jac_pos[i, side, k]
-                        if p >= 0:
-                            data[p] += scale * G[k]
+        add_row(c, i, C, G, lam, scale, R, data, with_tangent)
         if with_tangent:
+            li = lam[c.index[i]]
             x = c.component[i]
             for a in range(3):  # d2C / d mu d r'_0 = -T[i, 1, x, a], both triangles
                 h = -scale * li * c.T[i, 1, x, a]

@@ -17,10 +17,11 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import constraint_terms, constraint_work
+from ancf.constraints import add_row, constraint_terms, constraint_work
+from ancf.constraints.drive import motion_values, row_motions
 from ancf.geometry import rotation_about
 from ancf.mapping import block_values
-from ancf.time_functions import TimeFunction, TimeFunctions, evaluate_function, time_functions
+from ancf.time_functions import TimeFunction, TimeFunctions, evaluate_function
 
 POSITION, DIRECTION = 0, 1  # what a row prescribes
 
@@ -59,14 +60,7 @@ class SpaceDrive(NamedTuple):
     @classmethod
     def from_rows(cls, rows: list[SpaceDriveRow], cmap, first: int) -> "SpaceDrive":
         m = len(rows)
-        functions: list[TimeFunction] = []
-
-        def function_of(motion) -> int:
-            if motion is None:
-                return -1
-            functions.append(motion)
-            return len(functions) - 1
-
+        function, functions = row_motions(rows)
         return cls(
             first + np.arange(m, dtype=np.int64),
             np.array([r.kind for r in rows], dtype=np.int64).reshape(m),
@@ -76,19 +70,15 @@ class SpaceDrive(NamedTuple):
             np.array([r.w0 for r in rows], dtype=float).reshape(m, 3),
             np.array([r.axis for r in rows], dtype=float).reshape(m, 3),
             np.array([r.reference for r in rows], dtype=float).reshape(m),
-            np.array([function_of(r.motion) for r in rows], dtype=np.int64).reshape(m),
-            time_functions(functions),
+            function,
+            functions,
             -np.ones((m, 2, 3), dtype=np.int64),
             -np.ones((m, 0, 0), dtype=np.int64),
         )
 
     def motion(self, t: float) -> np.ndarray:
         """(m, 3) g, g', g'' of every row at t (zeros where a row holds its value)."""
-        out = np.zeros((len(self.index), 3))
-        for i, f in enumerate(self.function):
-            if f >= 0:
-                out[i] = evaluate_function(self.functions, int(f), float(t))
-        return out
+        return motion_values(self, t)
 
     def vectors(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """w, w' and w'' (each (m, 3)) of every row at t."""
@@ -183,17 +173,6 @@ def _drive_work(constraints, q0, q1, t0, t1, lam0, lam1):
 def _drive_terms(constraints, q, t, lam, scale, R, data, with_tangent):
     """The drive rows' terms (constraint_terms); linear in q, so no C_qq."""
     c = constraints
-    n = q.shape[0]
     for i in range(c.index.shape[0]):
         C, G, _ = _row(c, i, q, t)
-        li = lam[c.index[i]]
-        R[n + c.index[i]] += scale * C
-        for k in range(3):
-            d = c.dofs[i, k]
-            if d >= 0:
-                R[d] += scale * li * G[k]
-                if with_tangent:
-                    for side in range(2):
-                        p = c.jac_pos[i, side, k]
-                        if p >= 0:
-                            data[p] += scale * G[k]
+        add_row(c, i, C, G, lam, scale, R, data, with_tangent)

@@ -14,8 +14,9 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ancf.elements import hermite
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
-from ancf.elements.hermite import LOAD, MASS, basis, coefficients
+from ancf.elements.hermite import MASS, basis, coefficients
 from ancf.elements.nodes import POINT_SLOPE_2D
 from ancf.quadrature import Rule, gauss, lobatto3
 
@@ -326,19 +327,13 @@ def parameters(lengths, properties: dict, integration_name: str) -> CableParamet
 
 
 def mass_matrices(parameters: CableParameters) -> np.ndarray:
-    """Consistent mass matrices int rhoA S^T S ds (n, 8, 8) of the elements, integrated exactly (degree 6)."""
-    L, rho_A = parameters.L, parameters.rho_A
-    D = np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)  # S2, S4 carry a factor L
-    m = (rho_A * L)[:, None, None] * MASS * D[:, :, None] * D[:, None, :]
-    return np.einsum("enm,cd->encmd", m, np.eye(2)).reshape(-1, 8, 8)
+    """Consistent mass matrices (n, 8, 8) of the elements, integrated exactly (hermite.mass_matrices)."""
+    return hermite.mass_matrices(parameters.L, parameters.rho_A, 2)
 
 
 def load_vectors(parameters: CableParameters, force_per_length) -> np.ndarray:
-    """Generalized forces int S^T w ds (n, 8) of constant forces per undeformed length w (n, 2) on the elements."""
-    L = parameters.L
-    w = np.asarray(force_per_length, dtype=float).reshape(-1, 2)
-    s = L[:, None] * LOAD * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
-    return (s[:, :, None] * w[:, None, :]).reshape(-1, 8)
+    """Generalized forces (n, 8) of constant forces per undeformed length w (n, 2) (hermite.load_vectors)."""
+    return hermite.load_vectors(parameters.L, force_per_length, 2)
 
 
 def section_values(e, L, xi) -> SectionSample:

@@ -19,9 +19,10 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ancf.elements import hermite
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
-from ancf.elements.cable2d import INTEGRATIONS, integration
-from ancf.elements.hermite import LOAD, MASS, basis, coefficients
+from ancf.elements.cable2d import INTEGRATIONS, integration, sample_points
+from ancf.elements.hermite import MASS, basis, coefficients
 from ancf.elements.nodes import POINT_SLOPE_3D
 
 # Packed upper triangle of a symmetric 12 x 12 element matrix: entry (i, j), i <= j, at UPPER[i, j]
@@ -306,19 +307,13 @@ def parameters(lengths, properties: dict, integration_name: str) -> Cable3DParam
 
 
 def mass_matrices(parameters: Cable3DParameters) -> np.ndarray:
-    """Consistent mass matrices int rhoA S^T S ds (n, 12, 12) of the elements, integrated exactly."""
-    L, rho_A = parameters.L, parameters.rho_A
-    D = np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)  # S2, S4 carry a factor L
-    m = (rho_A * L)[:, None, None] * MASS * D[:, :, None] * D[:, None, :]
-    return np.einsum("enm,cd->encmd", m, np.eye(3)).reshape(-1, 12, 12)
+    """Consistent mass matrices (n, 12, 12) of the elements, integrated exactly (hermite.mass_matrices)."""
+    return hermite.mass_matrices(parameters.L, parameters.rho_A, 3)
 
 
 def load_vectors(parameters: Cable3DParameters, force_per_length) -> np.ndarray:
-    """Generalized forces int S^T w ds (n, 12) of constant forces per undeformed length w (n, 3)."""
-    L = parameters.L
-    w = np.asarray(force_per_length, dtype=float).reshape(-1, 3)
-    s = L[:, None] * LOAD * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
-    return (s[:, :, None] * w[:, None, :]).reshape(-1, 12)
+    """Generalized forces (n, 12) of constant forces per undeformed length w (n, 3) (hermite.load_vectors)."""
+    return hermite.load_vectors(parameters.L, force_per_length, 3)
 
 
 def section_values(e, L, xi) -> SectionSample:
@@ -335,12 +330,6 @@ def section_values(e, L, xi) -> SectionSample:
         position=r,
         tangent=a / np.sqrt(n)[..., None],
     )
-
-
-def sample_points(integration_name: str) -> np.ndarray:
-    """Points of an element (xi in [0, 1]) where its axial strain is the one the axial rule sees:
-    the element ends and the axial rule's points."""
-    return np.unique(np.concatenate([[0.0, 1.0], integration(integration_name).axial.points]))
 
 
 CABLE3D = ElementType(

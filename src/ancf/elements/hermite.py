@@ -3,7 +3,8 @@ length L, in xi = s / L in [0, 1], with e = [r_A, r'_A, r_B, r'_B] (one value pe
 
 `basis` gives the functions and their arc-length derivatives for Python; `coefficients` the same
 derivatives, without their powers of 1/L, for the compiled kernels; `MASS` and `LOAD` the
-element integrals of the consistent mass matrix and load vector.
+element integrals of the consistent mass matrix and load vector, and `mass_matrices` and
+`load_vectors` those of elements whose nodes carry a position and a slope of d components.
 """
 
 import numpy as np
@@ -50,3 +51,18 @@ def _integrals() -> tuple[np.ndarray, np.ndarray]:
 
 MASS, LOAD = _integrals()
 """M_e = rho A L (D MASS D) per component and f_e = L (D LOAD) w, with D = diag(1, L, 1, L)."""
+
+
+def mass_matrices(L: np.ndarray, rho_A: np.ndarray, dimension: int) -> np.ndarray:
+    """Consistent mass matrices int rhoA S^T S ds (n, 4 d, 4 d) of elements of lengths L, integrated exactly."""
+    D = np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)  # S2, S4 carry a factor L
+    m = (rho_A * L)[:, None, None] * MASS * D[:, :, None] * D[:, None, :]
+    c = 4 * dimension
+    return np.einsum("enm,cd->encmd", m, np.eye(dimension)).reshape(-1, c, c)
+
+
+def load_vectors(L: np.ndarray, force_per_length, dimension: int) -> np.ndarray:
+    """Generalized forces int S^T w ds (n, 4 d) of constant forces per undeformed length w (n, d)."""
+    w = np.asarray(force_per_length, dtype=float).reshape(-1, dimension)
+    s = L[:, None] * LOAD * np.stack([np.ones_like(L), L, np.ones_like(L), L], axis=1)
+    return (s[:, :, None] * w[:, None, :]).reshape(-1, 4 * dimension)
