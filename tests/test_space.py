@@ -595,3 +595,32 @@ def test_plots_and_animations_of_a_structure_in_space(tmp_path):
     values = collected_values(results, Collect(points=((1.0, 0.0, 0.0),)))
     tip = ancf.point_position(model.system, results.q[-1], (1.0, 0.0, 0.0))
     assert [values[f"{axis}[1,0,0]@end"] for axis in "xyz"] == pytest.approx(tip.tolist(), abs=0)
+
+
+def test_vtk_files_of_a_structure_in_space_read_back_with_vtk(tmp_path):
+    """shape.pvd of the tripod read by VTK's own XML reader (what ParaView uses): the points are the
+    deformed positions in space, the tangent unit vectors along the legs, the curvature and moment
+    vectors of three components, as results.h5 has them."""
+    import h5py
+    from test_cli import read_vtp
+
+    from ancf.cli import main
+
+    out = tmp_path / "out"
+    assert (
+        main(
+            ["run", str(Path(__file__).resolve().parents[1] / "examples" / "tripod.toml"), "--out", str(out), "--quiet"]
+        )
+        == 0
+    )
+    _, points, point_data = read_vtp(out / "vtk" / "shape_0000.vtp")
+    with h5py.File(out / "results.h5") as f:
+        names = sorted(f["members"], key=lambda name: f["members"][name].attrs["index"])
+        position = np.vstack([f[f"members/{m}/position"][0] for m in names])
+        curvature = np.vstack([f[f"members/{m}/curvature"][0] for m in names])
+    np.testing.assert_allclose(points, position, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(point_data["curvature"], curvature, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.linalg.norm(point_data["tangent"], axis=1), 1.0, atol=1e-12)
+    assert point_data["moment"].shape == (len(points), 3)
+    leg = np.array([0.0, 0.0, 1.5]) - np.array([1.0, 0.0, 0.0])
+    assert point_data["tangent"][0] @ leg / np.linalg.norm(leg) > 0.999  # the first leg's foot, along the leg

@@ -22,8 +22,9 @@ from ancf.system import System
 @dataclass(frozen=True)
 class SectionValues:
     """Values at points s of a member (arrays (p,), or (k, p) for k states): Green-Lagrange strain,
-    curvature, axial force EA eps, moment EI kappa, position (..., p, d). In the plane the curvature
-    and moment are signed numbers; in space they are vectors (..., p, 3), along the axis of bending."""
+    curvature, axial force EA eps, moment EI kappa, position and unit tangent (..., p, d). In the
+    plane the curvature and moment are signed numbers; in space they are vectors (..., p, 3), along
+    the axis of bending."""
 
     s: np.ndarray
     strain: np.ndarray
@@ -31,6 +32,7 @@ class SectionValues:
     axial_force: np.ndarray
     moment: np.ndarray
     position: np.ndarray
+    tangent: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -108,7 +110,7 @@ def member_values(system: System, q: np.ndarray, member: str, s) -> SectionValue
     els, xi = mesh.member_elements_at(mi, s)
     e = system.element_values(q, int(mesh.element_group[els[0]]), mesh.element_in_group[els])  # (..., p, c)
     v = m.element_type.section_values(e, mesh.element_length[els], xi)
-    return SectionValues(s, v.strain, v.curvature, m.EA * v.strain, m.EI * v.curvature, v.position)
+    return SectionValues(s, v.strain, v.curvature, m.EA * v.strain, m.EI * v.curvature, v.position, v.tangent)
 
 
 def along_member(system: System, q: np.ndarray, member: str, points_per_element: int = 8) -> SectionValues:

@@ -2,9 +2,10 @@
 
 shape.pvd: each member is one polyline through the deformed positions of its sample points (the
 element ends and the axial rule's points, where the axial strain is meaningful); point data are
-strain, axial_force, curvature, moment (vectors in space) and displacement, cell data the member index (the order
-of the members in the model file). joints.pvd: one vertex per member end at a joint, with the
-force-balance joint strain (the one to use), the kinematic one, the axial force and the moment.
+strain, axial_force, curvature, moment (vectors in space), displacement and the unit tangent,
+cell data the member index (the order of the members in the model file). joints.pvd: one vertex
+per member end at a joint, with the force-balance joint strain (the one to use), the kinematic
+one, the axial force and the moment.
 modes.pvd (modal analyses): one file per mode, the mode number as its time step, with the mode's
 displacements (largest 1). Open a .pvd file to play the output instants (or modes) as an animation.
 """
@@ -73,7 +74,8 @@ def _shape(results: Results, i: int) -> str:
     reference = np.vstack([results.reference_position(m.name, v.s) for m, v in zip(members, values)])
     fields = "".join(_field(name, np.concatenate([getattr(v, name)[i] for v in values])) for name in POINT_FIELDS)
     displacement = _array("displacement", _xyz(position - reference), components=3)
-    point_data = f'<PointData Scalars="strain" Vectors="displacement">{fields}{displacement}</PointData>'
+    tangent = _array("tangent", _xyz(np.vstack([v.tangent[i] for v in values])), components=3)
+    point_data = f'<PointData Scalars="strain" Vectors="displacement">{fields}{displacement}{tangent}</PointData>'
     return _polylines(position, [len(v.s) for v in values], point_data)
 
 
