@@ -7,6 +7,7 @@ is measured here against its small-angle value 2 EI phi^2 / l.
 """
 
 import math
+import re
 import warnings
 from pathlib import Path
 
@@ -624,3 +625,52 @@ def test_vtk_files_of_a_structure_in_space_read_back_with_vtk(tmp_path):
     assert point_data["moment"].shape == (len(points), 3)
     leg = np.array([0.0, 0.0, 1.5]) - np.array([1.0, 0.0, 0.0])
     assert point_data["tangent"][0] @ leg / np.linalg.norm(leg) > 0.999  # the first leg's foot, along the leg
+
+
+@pytest.mark.parametrize(
+    "edit, where, cause",
+    [
+        (('start = [0.0, 0.0, 0.0]', 'start = [0.0, 0.0]'), "members[0].start", r"three numbers \[x, y, z\]"),
+        (('end = [10.0, 0.0, 0.0]', 'length = 10.0\nangle = 0.0'), "members[0]", r"give end = \[x, y, z\]"),
+        (('axis = [0.0, 0.6, 0.8]\n', ''), "drives[0]", "give axis"),
+        (('axis = [0.0, 0.6, 0.8]', 'axis = [0.0, 0.0, 0.0]'), "drives[0]", "axis must not be zero"),
+        (('axis = [0.0, 0.6, 0.8]', 'axis = [1.0, 0.0, 0.0]'), "", "turning a cable about its own axis"),
+        (('dimension = 3', 'dimension = 4'), "model.dimension", "must be one of 2, 3"),
+        (('[[drives]]', '[loads]\ngravity = [0.0, -9.81]\n[[drives]]'), "loads.gravity", r"three numbers"),
+    ],
+    ids=["point of two numbers", "length and angle", "no axis", "zero axis", "axis along the member", "dimension 4",
+         "planar gravity"],
+)  # fmt: skip
+def test_a_model_file_in_space_gets_one_clear_error_with_key_and_cause(tmp_path, edit, where, cause):
+    """Hostile edits of a model file in space: one ModelError naming the file, the key path and the cause."""
+    from ancf.io import read_model
+
+    path = tmp_path / "model.toml"
+    assert edit[0] in SPIN_UP_IN_SPACE
+    path.write_text(SPIN_UP_IN_SPACE.replace(edit[0], edit[1]))
+    with pytest.raises(ancf.ModelError) as info:
+        read_model(path)
+    message = str(info.value)
+    assert "\n" not in message and message.startswith(f"{path}: {where}"), message
+    assert re.search(cause, message), message
+
+
+def test_a_cable_in_space_pulled_along_its_axis_stretches_uniformly():
+    """The patch test: a clamped cable along an oblique axis under an axial tip force stretches with
+    one strain in every element and at every sample point (to round-off), the planar cable's."""
+    axis = np.array([1.0, -2.0, 2.0]) / 3.0
+    s = ancf.Structure(dimension=3)
+    s.add_member("c", (0, 0, 0), tuple(axis), elements=5, **STEEL)
+    s.add_support((0, 0, 0), "clamped")
+    s.add_point_load(tuple(axis), tuple(2e4 * axis))
+    system = ancf.System(s)
+    q = ancf.solve_static(system, newton=ancf.Newton(rtol=1e-13, xtol=1e-15)).q
+    strain = ancf.member_values(system, q, "c", ancf.post.sample_points(system, "c")).strain
+    planar = ancf.Structure()
+    planar.add_member("c", (0, 0), (1, 0), elements=5, **STEEL)
+    planar.add_support((0, 0), "clamped")
+    planar.add_point_load((1, 0), (2e4, 0))
+    planar_system = ancf.System(planar)
+    expected = ancf.member_values(planar_system, ancf.solve_static(planar_system).q, "c", [0.5]).strain[0]
+    assert expected > 1e-4
+    np.testing.assert_allclose(strain, expected, rtol=1e-9)
