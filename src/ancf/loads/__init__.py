@@ -4,9 +4,9 @@ Two kinds: the forces (`Forces`: point, distributed and gravity loads, grouped b
 patterns) and the concentrated moments, whose kind belongs to the node type they act on (in the
 plane `PlanarMoments`, through the slope's angle). A kind is a NamedTuple of arrays with compiled
 kernels registered for the generic functions below; `Loads` holds one `Forces` and a tuple of
-moment kinds, and the compiled functions at the end go through them in that order. All are
-inlined into their callers: they run at every Newton iteration, where calls that pass the
-kinds' arrays cost more than the loads' own work on small structures.
+moment kinds, and the compiled functions at the end go through them in that order. They are
+called, not inlined: inlined into the Newton iteration they cost compile time and gained no
+measurable speed (docs/performance.md).
 """
 
 from typing import NamedTuple
@@ -18,18 +18,18 @@ from ancf.dispatch import generic
 from ancf.time_functions import evaluate_function
 
 
-@generic(inline="always")
+@generic
 def load_terms(loads, q, t, load_factor, R, data, with_matrix):
     """R -= load_factor times the kind's loads at q and time t; with_matrix, data -= their tangent
     (a load that depends on q: a moment through the slope it turns)."""
 
 
-@generic(inline="always")
+@generic
 def load_scale(loads, t, scale):
     """scale plus the size of the kind's loads at t (for Newton's relative residual)."""
 
 
-@generic(inline="always")
+@generic
 def load_work(loads, q0, q1, t0, t1, work):
     """work plus the work of the kind's loads that vary in time, over a step from (t0, q0) to (t1, q1)."""
 
@@ -42,7 +42,7 @@ class Loads(NamedTuple):
     moments: tuple
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def apply_loads(loads, q, t, load_factor, R, data, with_matrix):
     """R -= load_factor F_ext(q, t); with_matrix, data -= the loads' tangent."""
     load_terms(loads.forces, q, t, load_factor, R, data, with_matrix)
@@ -51,7 +51,7 @@ def apply_loads(loads, q, t, load_factor, R, data, with_matrix):
             load_terms(m, q, t, load_factor, R, data, with_matrix)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def applied_scale(loads, t):
     """|F_ext(t)| + sum |M(t)|: the size of the applied load, for Newton's relative residual."""
     scale = load_scale(loads.forces, t, 0.0)
