@@ -317,3 +317,25 @@ def test_progress_estimates_the_time_left():
     for failed in (True, False, False):
         progress.update(failed)
     assert stream.getvalue().endswith("\r  4/4 runs done, 1 failed, 30 s\n")
+
+
+def test_a_sweep_over_the_keys_of_a_model_in_space(scheduler, tmp_path):
+    """A sweep of the tripod (a model in space) over its load vector and the legs' meshes: every run
+    done, the top's x, y and z collected, and the extra sag of the extra 1000 N that of the truss of
+    its legs, 1000 N L / (3 EA cos^2 alpha) (the legs: 2 cm steel squares, L = sqrt(3.25) m)."""
+    spec = {
+        "base": str(EXAMPLES / "tripod.toml"),
+        "grid": {
+            "loads.gravity": [[0.0, 0.0, 0.0]],  # (the legs' weight bends them, and a bent leg is softer)
+            "members[*].elements": [2, 4],
+            "loads.point[0].force": [[0.0, 0.0, -1000.0], [0.0, 0.0, -2000.0]],
+        },
+        "collect": {"points": [[0.0, 0.0, 1.5]]},
+    }
+    table = run_sweep(spec, tmp_path / "out", scheduler=scheduler, progress=False)
+    assert table["error"].isna().all() and len(table) == 4
+    assert (table["x[0,0,1.5]@end"].abs() < 1e-9).all() and (table["y[0,0,1.5]@end"].abs() < 1e-9).all()
+    z = table["z[0,0,1.5]@end"].to_numpy().reshape(2, 2)  # (meshes, loads), the last key fastest
+    L = math.sqrt(3.25)
+    truss = 1000.0 * L / (3 * 2e11 * 0.02**2 * (1.5 / L) ** 2)
+    assert (z[:, 0] - z[:, 1]) == pytest.approx([truss, truss], rel=1e-4)
