@@ -110,6 +110,7 @@ def test_method_t_in_space_is_objective_at_collinear_joints_and_about_the_joints
     collinear = ancf.Structure(dimension=3, joint_method="transformation")
     collinear.add_member("a", (0, 0, 0), (1, 0, 0), elements=4, **STEEL)
     collinear.add_member("b", (1, 0, 0), (2, 0, 0), elements=4, **STEEL)
+    collinear.add_member("c", (3, 0, 0), (2, 0, 0), elements=4, **STEEL)  # pointing back: A = -I
     cases = [(system_of(collinear), axis) for axis in AXES.values()]
     cases.append((system_of(l_frame("transformation")), AXES["z"]))
     for system, axis in cases:
@@ -394,7 +395,7 @@ def test_a_drive_in_space_refuses_an_angle_without_an_axis_or_about_the_members_
 
     s = ancf.Structure(dimension=3)
     s.add_member("beam", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
-    with pytest.raises(ancf.ModelError, match="give axis"):
+    with pytest.raises(ancf.ModelError, match="give an axis"):
         s.add_drive((0, 0, 0), angle=TimeFunction.rate(1.0))
     s.add_drive((0, 0, 0), angle=TimeFunction.rate(1.0), axis=(2.0, 0.0, 0.0))
     with pytest.raises(ancf.ModelError, match="turning a cable about its own axis moves nothing"):
@@ -632,14 +633,15 @@ def test_vtk_files_of_a_structure_in_space_read_back_with_vtk(tmp_path):
     [
         (('start = [0.0, 0.0, 0.0]', 'start = [0.0, 0.0]'), "members[0].start", r"three numbers \[x, y, z\]"),
         (('end = [10.0, 0.0, 0.0]', 'length = 10.0\nangle = 0.0'), "members[0]", r"give end = \[x, y, z\]"),
-        (('axis = [0.0, 0.6, 0.8]\n', ''), "drives[0]", "give axis"),
+        (("axis = [0.0, 0.6, 0.8]\n", ""), "drives[0]", "give an axis"),
         (('axis = [0.0, 0.6, 0.8]', 'axis = [0.0, 0.0, 0.0]'), "drives[0]", "axis must not be zero"),
         (('axis = [0.0, 0.6, 0.8]', 'axis = [1.0, 0.0, 0.0]'), "", "turning a cable about its own axis"),
         (('dimension = 3', 'dimension = 4'), "model.dimension", "must be one of 2, 3"),
+        (('end = [10.0, 0.0, 0.0]', 'end = [10.0, 0.0, 0.0]\nlength = 5.0'), "members[0]", "length and angle"),
         (('[[drives]]', '[loads]\ngravity = [0.0, -9.81]\n[[drives]]'), "loads.gravity", r"three numbers"),
     ],
     ids=["point of two numbers", "length and angle", "no axis", "zero axis", "axis along the member", "dimension 4",
-         "planar gravity"],
+         "end and length", "planar gravity"],
 )  # fmt: skip
 def test_a_model_file_in_space_gets_one_clear_error_with_key_and_cause(tmp_path, edit, where, cause):
     """Hostile edits of a model file in space: one ModelError naming the file, the key path and the cause."""
@@ -674,3 +676,13 @@ def test_a_cable_in_space_pulled_along_its_axis_stretches_uniformly():
     expected = ancf.member_values(planar_system, ancf.solve_static(planar_system).q, "c", [0.5]).strain[0]
     assert expected > 1e-4
     np.testing.assert_allclose(strain, expected, rtol=1e-9)
+
+
+def test_a_nearly_straight_joint_in_space_is_told_and_a_point_of_the_wrong_dimension_refused():
+    s = ancf.Structure(dimension=3, joint_method="constraint")
+    s.add_member("a", (0, 0, 0), (1, 0, 0), elements=2, **STEEL)
+    s.add_member("b", (1, 0, 0), (2, 1e-5, 0), elements=2, **STEEL)
+    with pytest.warns(UserWarning, match=r"angle of 1e-05 rad, nearly straight"):
+        system = ancf.System(s)
+    with pytest.raises(ValueError, match=r"has 2 coordinates; the structure has dimension 3"):
+        ancf.point_position(system, system.q0, (1.0, 0.0))

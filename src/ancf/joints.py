@@ -187,7 +187,8 @@ def _transformation(b: _Builder, ends: _Orientations) -> list:
     """Method T: one joint orientation (the first member's), each member's a constant map of it."""
     t, first = ends.node_type, ends.frames[0]
     maps = [t.joint_map(first, frame) for frame in ends.frames]
-    if not t.objective_joint_maps and any(not np.allclose(A, np.eye(A.shape[0]), atol=1e-12) for A in maps):
+    turning = [A for A in maps if not np.allclose(np.abs(A), np.eye(A.shape[0]), atol=1e-12)]  # not +-I
+    if not t.objective_joint_maps and turning:
         warnings.warn(
             f"{ends.label}: method T ('transformation') of slopes in space is not objective where members "
             "meet at an angle: a rigid rotation of the structure by a small angle phi about an axis out of "

@@ -448,7 +448,7 @@ class Structure:
             raise ModelError(f"{where}: z and axis are for structures in space (dimension 3)")
         if self.dimension == 3:
             if angle is not None and axis is None:
-                raise ModelError(f"{where}: in space an angle turns the slope about an axis: give axis = (ax, ay, az)")
+                raise ModelError(f"{where}: in space an angle turns the slope about an axis: give an axis (ax, ay, az)")
             if axis is not None:
                 axis = _vector(axis, f"{where}: axis", 3)
                 norm = math.sqrt(sum(a * a for a in axis))

@@ -146,6 +146,10 @@ def member_nodes(system: System, x: np.ndarray, member: str, rates: bool = False
 
 def point_position(system: System, q: np.ndarray, xy) -> np.ndarray:
     """Position at q of the mesh node at the undeformed point xy."""
+    if len(xy) != system.structure.dimension:
+        raise ValueError(
+            f"the point {tuple(xy)} has {len(xy)} coordinates; the structure has dimension {system.structure.dimension}"
+        )
     nodes = system.mesh.find_nodes(xy)
     if not nodes:
         raise ValueError(f"no mesh node at {tuple(xy)}")

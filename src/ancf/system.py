@@ -359,6 +359,8 @@ class System:
         if i >= self.n:
             return self.constraint_labels[i - self.n]
         b = int(np.argwhere(self.cmap.dofs == i)[0, 0])
+        if self.cmap.block_type[b].invariant:  # a joint's own coordinate: its meaning says where
+            return self.cmap.block_type[b].meaning
         node = int(self.cmap.block_node[b])
         member = int(self.mesh.node_member[node])
         local = node - self.mesh.member_first_node[member]

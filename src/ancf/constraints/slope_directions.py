@@ -18,6 +18,7 @@ rows' values, gradients and ranks depend only on the slopes' relative geometry, 
 of the joint leaves them as they were: the Jacobian stays regular however the joint turns.
 """
 
+import warnings
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -28,7 +29,8 @@ from ancf.constraints import add_row, constraint_terms, constraint_work
 from ancf.constraints.slope_parallel import SlopeParallelRow
 
 ANGLE, TRIPLE = 0, 1
-COLLINEAR = 1e-6  # |d_a x d_b| below this: the directions are one line
+COLLINEAR = 1e-9  # |d_a x d_b| below this: the directions are one line (as the mesh merges points)
+NEARLY_STRAIGHT = 1e-3  # above COLLINEAR and below this: a kink too slight for well-conditioned rows
 
 
 @dataclass(frozen=True)
@@ -82,10 +84,18 @@ class SlopeDirections(NamedTuple):
         spread = [np.linalg.norm(np.cross(d[0], x)) for x in d]
         k = int(np.argmax(spread))
         label = f"slope constraint of {where}"
+        if COLLINEAR < spread[k] < NEARLY_STRAIGHT:
+            warnings.warn(
+                f"{where}: the members meet at an angle of {np.arcsin(spread[k]):.3g} rad, nearly straight: method C's "
+                "rows there have gradients of that size, so Newton's matrix is nearly singular; make the "
+                "members collinear or the kink clearer",
+                stacklevel=4,
+            )
         if spread[k] <= COLLINEAR:
             rows = []
             for b, x in zip(blocks[1:], d[1:]):
-                mu = add_coordinate(b, float(np.sign(d[0] @ x)), f"length ratio of the slopes at {where}")
+                meaning = f"length ratio of two collinear slopes at {where}"
+                mu = add_coordinate(b, float(np.sign(d[0] @ x)), meaning)
                 rows += [SlopeParallelRow(b, blocks[0], mu, c, label) for c in range(3)]
             return rows
         rows = [SlopeDirectionRow(ANGLE, (blocks[0], blocks[k]), float(d[0] @ d[k]), label)]

@@ -122,11 +122,14 @@ class NodeType:
         """Method T's constant map from a joint's orientation coordinates to a member's, for the
         frames (d x d) of the member whose orientation the joint takes and of this member.
 
-        A single slope is turned, ``r'_i = A^i g`` with A^i the rotation between the members' axes;
+        A single slope is turned, ``r'_i = A^i g`` with A^i the rotation between the members' axes
+        (-I for members on one line that point apart, which turns with anything);
         a gradient matrix is multiplied from the right, ``J_i = J Q^i`` with ``Q^i = F_joint^T F_i``,
         which a rigid rotation of the joint (J -> R J) carries along."""
         block = self.orientation
         if block.vectors == 1:
+            if frame_joint[:, 0] @ frame_member[:, 0] < -1.0 + 1e-12:  # on one line, pointing apart
+                return -np.eye(self.dimension)
             return geometry.rotation_between(frame_joint[:, 0], frame_member[:, 0])
         Q = frame_joint.T @ frame_member
         return np.kron(Q.T, np.eye(self.dimension))

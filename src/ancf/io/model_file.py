@@ -313,7 +313,7 @@ def _member_end(t: _Table, start: tuple[float, ...]) -> tuple[float, ...]:
     """The end point: `end`, or in the plane `length` and `angle` (degrees from +x, counter-clockwise)."""
     end = t.get("end", _vector(len(start)))
     if len(start) == 3:
-        if end is None:
+        if end is None or "length" in t.data or "angle" in t.data:
             raise t.error(None, "give end = [x, y, z] (length and angle are for planar models)")
         return end
     length, angle = t.get("length", _positive), t.get("angle", _finite)
@@ -385,7 +385,8 @@ def _add_loads(structure: Structure, loads: _Table) -> None:
     gravity = loads.get("gravity", vector)
     gravity_amplitude = _time_function(loads, "gravity_amplitude")
     if gravity is None and gravity_amplitude is not None:
-        raise loads.error("gravity_amplitude", "an amplitude without gravity = [gx, gy]")
+        vector = "[gx, gy]" if structure.dimension == 2 else "[gx, gy, gz]"
+        raise loads.error("gravity_amplitude", f"an amplitude without gravity = {vector}")
     if gravity is not None:
         _wrapped(loads, "gravity", structure.set_gravity, gravity, gravity_amplitude)
     for t in loads.tables("point"):
