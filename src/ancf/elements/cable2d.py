@@ -313,8 +313,13 @@ def _batch_energies(parameters, start, nb, w):
 
 def parameters(lengths, properties: dict, integration_name: str) -> CableParameters:
     """The kernels' parameters of elements with these lengths and member properties."""
+    return cable_parameters(CableParameters, lengths, properties, integration_name)
+
+
+def cable_parameters(cls, lengths, properties: dict, integration_name: str):
+    """The parameters of class cls (the planar cable's, or the cable in space's: the same fields)."""
     ig = integration(integration_name)
-    return CableParameters(
+    return cls(
         np.ascontiguousarray(lengths, dtype=float),
         np.ascontiguousarray(properties["EA"], dtype=float),
         np.ascontiguousarray(properties["EI"], dtype=float),

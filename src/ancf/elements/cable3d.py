@@ -21,7 +21,7 @@ from numba import njit
 
 from ancf.elements import hermite
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
-from ancf.elements.cable2d import INTEGRATIONS, integration, sample_points
+from ancf.elements.cable2d import INTEGRATIONS, cable_parameters, sample_points
 from ancf.elements.hermite import MASS, basis, coefficients
 from ancf.elements.nodes import POINT_SLOPE_3D
 
@@ -293,17 +293,7 @@ def _batch_energies(parameters, start, nb, w):
 
 def parameters(lengths, properties: dict, integration_name: str) -> Cable3DParameters:
     """The kernels' parameters of elements with these lengths and member properties."""
-    ig = integration(integration_name)
-    return Cable3DParameters(
-        np.ascontiguousarray(lengths, dtype=float),
-        np.ascontiguousarray(properties["EA"], dtype=float),
-        np.ascontiguousarray(properties["EI"], dtype=float),
-        np.ascontiguousarray(properties["rho_A"], dtype=float),
-        ig.axial.points,
-        ig.axial.weights,
-        ig.bending.points,
-        ig.bending.weights,
-    )
+    return cable_parameters(Cable3DParameters, lengths, properties, integration_name)
 
 
 def mass_matrices(parameters: Cable3DParameters) -> np.ndarray:
