@@ -35,7 +35,7 @@ values = st.one_of(
     st.integers(-10, 100),
     st.floats(allow_nan=True, allow_infinity=True),
     st.text(max_size=12),
-    st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=2),
+    st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=3),  # points and vectors of the plane and of space
 )
 
 
