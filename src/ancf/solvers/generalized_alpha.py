@@ -160,6 +160,21 @@ class _Stretch(NamedTuple):
     residual: float
     worst: int
 
+    @classmethod
+    def from_flat(cls, flat: tuple) -> "_Stretch":
+        """The stretch from _flat's plain tuple (what the compiled entry hands to Python)."""
+        done, q, v, a, aa, lam, energy, work, *rest = flat
+        return cls(done, State(q, v, a, aa, lam), Balance(energy, work), *rest)
+
+
+@njit(cache=True, inline="always")
+def _flat(s):
+    """A _Stretch as a plain tuple: the compiled entry returns no named tuple, because building one
+    for Python unpickles its class, and a Ctrl-C arriving just then crashes the process."""
+    st = s.state
+    return (s.done, st.q, st.v, st.a, st.aa, st.lam, s.balance.energy, s.balance.work, s.factorizations,
+            s.attempted, s.verdict, s.residual, s.worst)  # fmt: skip
+
 
 class _Failure(Exception):
     """A step did not converge: why, the relative residual, and the worst unknown."""
@@ -252,13 +267,13 @@ def _advance(eq, solver, scheme, settings, check, state, balance, t, times, newt
         if verdict == CONVERGED and _raises_energy(step, balance, check):
             verdict, worst = RAISES_ENERGY, 0
         if verdict != CONVERGED:
-            return _Stretch(k, state, balance, factorizations, attempted, verdict, step.residual, worst)
+            return _flat(_Stretch(k, state, balance, factorizations, attempted, verdict, step.residual, worst))
         work = balance.work + step.work
         state, balance = step.state, Balance(step.kinetic + step.strain + step.potential - work, work)
         t = times[k]
         iterations[k] = step.iterations
         residuals[k] = step.residual
-    return _Stretch(times.shape[0], state, balance, factorizations, attempted, CONVERGED, 0.0, 0)
+    return _flat(_Stretch(times.shape[0], state, balance, factorizations, attempted, CONVERGED, 0.0, 0))
 
 
 class Counters(NamedTuple):
@@ -389,10 +404,10 @@ class _Stepper:
         """Steps from t to each of times in one compiled call, up to the first that fails or raises
         the energy (left undone)."""
         iterations, residuals = np.zeros(times.shape[0], dtype=np.int64), np.zeros(times.shape[0])
-        stretch = _advance(
+        stretch = _Stretch.from_flat(_advance(
             self.eq, self.solver, self.scheme, self.settings, self.energy_check, state, balance, float(t),
             np.ascontiguousarray(times, dtype=float), self.work, self.Ma, iterations, residuals,
-        )  # fmt: skip
+        ))  # fmt: skip
         self.n_factorizations += stretch.factorizations
         self.n_iterations_all += stretch.attempted
         done, verdict = stretch.done, stretch.verdict
