@@ -42,6 +42,26 @@ def constraint_work(constraints, q0, q1, t0, t1, lam0, lam1):
     for the increment of the motion, so a ramp's corner inside the step costs no accuracy)."""
 
 
+def fixed_time_rates(kind, q: np.ndarray, t: float = 0.0) -> np.ndarray:
+    """C_t of a kind whose rows do not move in time (the joints'): zeros (the kind's time_rates)."""
+    return np.zeros(kind.index.shape[0])
+
+
+def differenced_accelerations(kind, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
+    """None: the system is to differentiate C_q v along v itself (the kind's accelerations)."""
+    return None
+
+
+def multipliers(kind, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
+    """(k, m) each row's multiplier, for a kind whose rows have no reaction in simpler terms (its reactions)."""
+    return np.atleast_2d(lam)[:, kind.index]
+
+
+def no_work(constraints, q0, q1, t0, t1, lam0, lam1):
+    """The constraint_work kernel of a kind fixed in time: its reactions do no work."""
+    return 0.0
+
+
 def clique(kind, n: int) -> np.ndarray:
     """(m, 1 + w): each row's multiplier (unknown n + index) with the coordinates it couples: its
     rows and columns of Newton's matrix (C_q, and C_qq between the coordinates)."""

@@ -5,7 +5,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ancf.constraints import constraint_terms, constraint_work
+from ancf.constraints import constraint_terms, constraint_work, differenced_accelerations, fixed_time_rates, no_work
 from ancf.geometry import angle_between
 from ancf.mapping import block_values, planar_block
 
@@ -76,13 +76,8 @@ class SlopeAngle(NamedTuple):
         w1 = self.sin_theta * rj[..., 0] + self.cos_theta * rj[..., 1]
         return rk[..., 0] * w1 - rk[..., 1] * w0
 
-    def time_rates(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """C_t: fixed in time, zeros."""
-        return np.zeros(self.index.shape[0])
-
-    def accelerations(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """None: the system differentiates C_q v along v."""
-        return None
+    time_rates = fixed_time_rates
+    accelerations = differenced_accelerations
 
     def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
         """(k, m) the moment [N m] each constraint applies to member k's slope (counter-clockwise; the
@@ -99,10 +94,7 @@ SlopeAngleRow.constraint_kind = SlopeAngle  # the kind whose arrays these rows b
 _NO_OFFSET = np.zeros(2)  # (slopes are linear in q)
 
 
-@constraint_work.register(SlopeAngle)
-def _slope_angle_work(constraints, q0, q1, t0, t1, lam0, lam1):
-    """Fixed in time: no work."""
-    return 0.0
+constraint_work.register(SlopeAngle)(no_work)
 
 
 @constraint_terms.register(SlopeAngle)

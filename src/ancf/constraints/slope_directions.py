@@ -25,7 +25,15 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import add_row, constraint_terms, constraint_work
+from ancf.constraints import (
+    add_row,
+    constraint_terms,
+    constraint_work,
+    differenced_accelerations,
+    fixed_time_rates,
+    multipliers,
+    no_work,
+)
 from ancf.constraints.slope_parallel import SlopeParallelRow
 
 ANGLE, TRIPLE = 0, 1
@@ -120,17 +128,10 @@ class SlopeDirections(NamedTuple):
         """C(q), unscaled."""
         return np.array([_row(self, i, q)[0] for i in range(self.index.shape[0])])
 
-    def time_rates(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """C_t: fixed in time, zeros."""
-        return np.zeros(self.index.shape[0])
+    time_rates = fixed_time_rates
+    accelerations = differenced_accelerations
 
-    def accelerations(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """None: the system differentiates C_q v along v."""
-        return None
-
-    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
-        """(k, m) each row's multiplier [N m per unit of C]: the rows' moments have no single axis."""
-        return np.atleast_2d(lam)[:, self.index]
+    reactions = multipliers  # the rows' generalized forces have no single axis
 
 
 SlopeDirectionRow.constraint_kind = SlopeDirections  # the kind whose arrays these rows become
@@ -213,10 +214,7 @@ def _row(c, i, q):
     return C, g, H
 
 
-@constraint_work.register(SlopeDirections)
-def _work(constraints, q0, q1, t0, t1, lam0, lam1):
-    """Fixed in time: no work."""
-    return 0.0
+constraint_work.register(SlopeDirections)(no_work)
 
 
 @constraint_terms.register(SlopeDirections)

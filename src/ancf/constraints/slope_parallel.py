@@ -15,7 +15,15 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.constraints import add_row, constraint_terms, constraint_work
+from ancf.constraints import (
+    add_row,
+    constraint_terms,
+    constraint_work,
+    differenced_accelerations,
+    fixed_time_rates,
+    multipliers,
+    no_work,
+)
 
 
 @dataclass(frozen=True)
@@ -63,17 +71,10 @@ class SlopeParallel(NamedTuple):
         """C(q), unscaled."""
         return np.array([_row(self, i, q)[0] for i in range(self.index.shape[0])])
 
-    def time_rates(self, q: np.ndarray, t: float = 0.0) -> np.ndarray:
-        """C_t: fixed in time, zeros."""
-        return np.zeros(self.index.shape[0])
+    time_rates = fixed_time_rates
+    accelerations = differenced_accelerations
 
-    def accelerations(self, q: np.ndarray, v: np.ndarray, t: float = 0.0) -> None:
-        """None: the system differentiates C_q v along v."""
-        return None
-
-    def reactions(self, q: np.ndarray, lam: np.ndarray, t=0.0) -> np.ndarray:
-        """(k, m) each row's multiplier: a component of the generalized force [N m] that keeps the slopes parallel."""
-        return np.atleast_2d(lam)[:, self.index]
+    reactions = multipliers  # the rows' generalized forces have no single axis
 
 
 SlopeParallelRow.constraint_kind = SlopeParallel  # the kind whose arrays these rows become
@@ -99,10 +100,7 @@ def _row(c, i, q):
     return rk - mu * rx0, G
 
 
-@constraint_work.register(SlopeParallel)
-def _work(constraints, q0, q1, t0, t1, lam0, lam1):
-    """Fixed in time: no work."""
-    return 0.0
+constraint_work.register(SlopeParallel)(no_work)
 
 
 @constraint_terms.register(SlopeParallel)
