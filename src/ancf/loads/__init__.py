@@ -6,7 +6,8 @@ plane `PlanarMoments`, through the slope's angle). A kind is a NamedTuple of arr
 kernels registered for the generic functions below; `Loads` holds one `Forces` and a tuple of
 moment kinds, and the compiled functions at the end go through them in that order. They are
 called, not inlined: inlined into the Newton iteration they cost compile time and gained no
-measurable speed (docs/performance.md).
+measurable speed (docs/performance.md). A model compiles the kernels of the kinds it has: the
+forces, and the moment kinds of its moments (none without).
 """
 
 from typing import NamedTuple
@@ -35,29 +36,32 @@ def load_work(loads, q0, q1, t0, t1, work):
 
 
 class Loads(NamedTuple):
-    """The loads as compiled code reads them: the forces, and the moments by node type (at least one
-    kind, maybe without rows)."""
+    """The loads as compiled code reads them: the forces, and the moments of each node type that has
+    any (an empty tuple without moments)."""
 
     forces: object  # Forces
     moments: tuple
 
 
+@njit(cache=True, inline="always")
+def _kinds(loads):
+    """Every load kind of the model, the forces first."""
+    return (loads.forces,) + loads.moments
+
+
 @njit(cache=True)
 def apply_loads(loads, q, t, load_factor, R, data, with_matrix):
     """R -= load_factor F_ext(q, t); with_matrix, data -= the loads' tangent."""
-    load_terms(loads.forces, q, t, load_factor, R, data, with_matrix)
-    for m in literal_unroll(loads.moments):
-        if m.value.shape[0]:
-            load_terms(m, q, t, load_factor, R, data, with_matrix)
+    for kind in literal_unroll(_kinds(loads)):
+        load_terms(kind, q, t, load_factor, R, data, with_matrix)
 
 
 @njit(cache=True)
 def applied_scale(loads, t):
     """|F_ext(t)| + sum |M(t)|: the size of the applied load, for Newton's relative residual."""
-    scale = load_scale(loads.forces, t, 0.0)
-    for m in literal_unroll(loads.moments):
-        if m.value.shape[0]:
-            scale = load_scale(m, t, scale)
+    scale = 0.0
+    for kind in literal_unroll(_kinds(loads)):
+        scale = load_scale(kind, t, scale)
     return scale
 
 
@@ -74,10 +78,9 @@ def potential(loads, q):
 @njit(cache=True)
 def step_work(loads, q0, q1, t0, t1):
     """The work of the time-varying forces and of the moments over a step from (t0, q0) to (t1, q1)."""
-    work = load_work(loads.forces, q0, q1, t0, t1, 0.0)
-    for m in literal_unroll(loads.moments):
-        if m.value.shape[0]:
-            work = load_work(m, q0, q1, t0, t1, work)
+    work = 0.0
+    for kind in literal_unroll(_kinds(loads)):
+        work = load_work(kind, q0, q1, t0, t1, work)
     return work
 
 

@@ -8,7 +8,7 @@ import numpy as np
 from ancf.errors import ModelError
 from ancf.loads import Loads
 from ancf.loads.forces import Forces
-from ancf.loads.moments import MomentRow, PlanarMoments
+from ancf.loads.moments import MomentRow
 from ancf.time_functions import TimeFunction, time_functions
 
 
@@ -59,8 +59,7 @@ def build_loads(system) -> tuple[Loads, dict[int, np.ndarray]]:
         forces[f] = force
     compiled = time_functions(functions)
     moments = tuple(kind.from_rows(rows, cmap, compiled) for kind, rows in by_kind.items())
-    # a kind without rows where there are no moments: compiled code loops over at least one
-    return Loads(Forces(forces, compiled), moments or (PlanarMoments.from_rows([], cmap, compiled),)), per_length
+    return Loads(Forces(forces, compiled), moments), per_length
 
 
 def _on_block(cmap, b: int, force, n: int) -> np.ndarray:
