@@ -85,9 +85,13 @@ def test_a_planar_case_in_any_plane_of_space_gives_the_planar_joint_strains(case
         assert system.n == reference.n * 3 // 2 + length_ratio  # every node: 6 coordinates instead of 4
         moved = ancf.solve_dynamic(system, 0.1, 0.01, newton=newton, output_times=[0.1])
         got = [s.force_strain for s in ancf.joint_sides(system, moved.q[-1], moved.a[-1], 0.1)]
-        # a strain is a difference from 1 (|r'|^2 - 1): its round-off is absolute, some 1e-16 per operation
-        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=1e-14)
-        np.testing.assert_allclose(moved.strain, trajectory.strain, rtol=1e-9)
+        # in the x-y plane the arithmetic is the planar one: 1e-10 relative. In another plane every
+        # coordinate carries its own round-off, and a strain, a difference from 1 (|r'|^2 - 1), keeps
+        # it as an absolute error of some 1e-16 per operation (the stepped beam's joint strains are
+        # 4e-7: 1e-15 of them is 2.5e-9 relative), hence atol
+        atol = 0.0 if turn is None else 1e-14
+        np.testing.assert_allclose(got, expected, rtol=1e-10, atol=atol)
+        np.testing.assert_allclose(moved.strain, trajectory.strain, rtol=1e-10, atol=atol)
 
 
 @pytest.mark.parametrize("build", [l_frame, t_frame, free_folded_beam], ids=["L", "T", "folded"])
