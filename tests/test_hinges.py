@@ -11,7 +11,8 @@ import pytest
 from linear_frames import Frame
 
 import ancf
-from ancf import ModelError, SolverError
+from ancf import ModelError
+from ancf.analysis import DynamicAnalysis
 from ancf.cli import main
 
 E, RHO = 2.0e11, 7800.0
@@ -224,7 +225,7 @@ def test_a_rigid_joint_carries_the_moment_a_hinge_does_not(method):
 # Mechanisms: statics must stop with a message that says what is wrong, not a traceback.
 BAR = dict(section=ancf.Section(1e-4), material=STEEL, kind="bar")
 BEAM = dict(width=0.01, height=0.02, E=E, density=RHO)
-MECHANISM = r"singular at the start: part of the structure can move without deforming \(a mechanism"
+MECHANISM = r"without deforming \(a free motion: a mechanism\).*: statics finds no equilibrium for it"
 
 
 def bar_square(pins):
@@ -292,22 +293,80 @@ def test_the_two_bar_truss_of_one_element_per_bar_is_no_mechanism():
 
 
 @pytest.mark.parametrize(
-    "build, where",
+    "build, moving",
     [
-        (lambda: bar_square([0, 1]), "of member 'side"),  # the square shears into a rhombus
-        (lambda: two_bar_truss(2), "of member 'tie'"),  # nothing holds its inner node across it
-        (lambda: hinged_portal(16), "of member"),
-        (lambda: hinged_portal(2), "of member"),  # the banded solver's LU: a pivot at round-off of its row
-        (lambda: hinged_column(16), "of member 'upper'"),
+        (lambda: bar_square([0, 1]), "members 'side1', 'side2', 'side3' move"),  # it shears into a rhombus
+        (lambda: two_bar_truss(2), "member 'tie' moves"),  # nothing holds its inner node across it
+        (lambda: hinged_portal(16), "members 'left', 'beam', 'right' move"),
+        (lambda: hinged_portal(2), "members 'left', 'beam', 'right' move"),
+        (lambda: hinged_column(16), "member 'upper' moves"),
     ],
     ids=["bar square", "bar of two elements", "hinged portal", "hinged portal coarse",
          "hinged column"],
 )  # fmt: skip
-def test_a_mechanism_is_refused_with_a_message_that_says_so(build, where):
+def test_a_mechanism_is_refused_before_solving_naming_what_moves(build, moving):
     system = ancf.System(build())
-    with pytest.raises(SolverError, match=MECHANISM) as err:
+    with pytest.raises(ModelError, match=MECHANISM) as err:
         ancf.solve_static(system, load_steps=1)
-    assert where in str(err.value)
+    assert str(err.value).startswith(moving), str(err.value)
+
+
+def test_a_mechanism_names_the_hinges_it_turns_about():
+    with pytest.raises(ModelError, match=r"turning about the hinges at \(0, 1\), \(1, 1\)"):
+        ancf.solve_static(ancf.System(hinged_portal(4)), load_steps=1)
+    with pytest.raises(ModelError, match=r"turning about the hinge at \(0, 0.5\):"):
+        ancf.solve_static(ancf.System(hinged_column(4)), load_steps=1)
+
+
+def test_a_free_motion_is_warned_of_in_dynamics_and_the_motion_is_free():
+    """Dynamics runs a mechanism (it may be meant) and warns; the free motion found is one that the
+    tangent at the reference does not resist and the supports allow."""
+    system = ancf.System(hinged_portal(4))
+    motion = ancf.free_motion(system)
+    K, _ = system.tangent_and_jacobian(system.q0, np.zeros(system.m))
+    K_diagonal = np.abs(K.diagonal()).max()
+    assert np.abs(K @ motion.shape).max() < 1e-9 * K_diagonal * np.abs(motion.shape).max()
+    analysis = DynamicAnalysis(0.01, 0.005, ancf.GeneralizedAlpha(0.9), ancf.Newton(), None)
+    with pytest.warns(ancf.MechanismWarning, match="members 'left', 'beam', 'right' move"):
+        analysis.solve(system)
+
+
+def slender_cantilever():
+    """Meshed finely and slender (2048 elements, L/h = 1e4): soft, but no mechanism."""
+    s = ancf.Structure()
+    s.add_member("a", (0, 0), (10, 0), elements=2048, width=1e-3, height=1e-3, E=E, density=RHO)
+    s.add_support((0, 0), "clamped")
+    return s
+
+
+@pytest.mark.parametrize("build", [lambda: two_bar_truss(1), slender_cantilever], ids=["truss", "slender"])
+def test_a_stiff_structure_has_no_free_motion(build):
+    assert ancf.free_motion(ancf.System(build())) is None
+
+
+def test_a_hinge_between_slender_finely_meshed_members_is_found():
+    """The softest motion of a fine mesh (2048 elements per member, L/h = 1e4) is told apart from a
+    free one by the element strains it causes, not by the matrix alone."""
+    s = ancf.Structure()
+    for name, x in (("a", 0.0), ("b", 10.0)):
+        s.add_member(name, (x, 0), (x + 10, 0), elements=2048, width=1e-3, height=1e-3, E=E, density=RHO)
+    s.add_support((0, 0), "clamped")
+    s.add_joint((10, 0), "hinge")
+    motion = ancf.free_motion(ancf.System(s))
+    assert motion is not None and motion.members == ("b",) and motion.hinges == ((10.0, 0.0),)
+
+
+def test_a_structure_that_its_supports_hold_entirely_is_refused_in_every_analysis():
+    s = ancf.Structure(gravity=(0.0, -9.81))
+    s.add_member("bar", (0, 0), (1, 0), elements=1, **BAR)
+    s.add_support((0, 0), "pinned")
+    s.add_support((1, 0), "pinned")
+    system = ancf.System(s)
+    held = r"the supports hold every node of the member 'bar': nothing can move or deform"
+    with pytest.raises(ModelError, match=held):
+        ancf.solve_static(system)
+    with pytest.raises(ModelError, match=held):
+        ancf.solve_dynamic(system, 0.01, 0.005)
 
 
 def test_a_single_bar_clamped_at_one_end_is_refused_before_solving():
@@ -356,7 +415,7 @@ def test_the_command_line_reports_a_mechanism_without_a_traceback(tmp_path, caps
     )
     path = tmp_path / "square.toml"
     path.write_text(MECHANISM_FILE.format(members=members))
-    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 1
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("ancf: solver failed: statics:") and "(a mechanism" in err
-    assert "Traceback" not in err and not (tmp_path / "out").exists()
+    assert err.startswith(f"ancf: error: {path}: members 'side1', 'side2', 'side3' move without deforming")
+    assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -31,7 +31,7 @@ LAYERS = [
     ["assembly"],
     ["linalg"],
     ["system"],
-    ["initial", "solution"],
+    ["initial", "solution", "mechanisms"],
     ["solvers"],
     ["post"],
     ["analysis"],

@@ -16,10 +16,13 @@ __version__ = "0.1.0"
 # the API: name -> the module it comes from (imported in this order on first use); a new name of
 # the API goes here, not into an import at the top (that would load Numba with `import ancf`)
 _API = {
+    "MechanismWarning": "ancf.errors",
     "ModelError": "ancf.errors",
     "ObjectivityWarning": "ancf.errors",
     "SolverError": "ancf.errors",
     "rigid_velocity": "ancf.initial",
+    "FreeMotion": "ancf.mechanisms",
+    "free_motion": "ancf.mechanisms",
     "rigid_rotation": "ancf.initial",
     "Material": "ancf.model",
     "Section": "ancf.model",

@@ -1,12 +1,15 @@
 """The analyses a model file asks for: static, dynamic or modal, each its settings and a `solve`
 that runs the solver on a System and returns the solver's solution (ancf.io turns it into Results)."""
 
+import warnings
 from dataclasses import dataclass, replace
 from typing import ClassVar
 
 import numpy as np
 
+from ancf.errors import MechanismWarning
 from ancf.initial import rigid_velocity
+from ancf.mechanisms import mechanism
 from ancf.solution import Trajectory
 from ancf.solvers.generalized_alpha import GeneralizedAlpha, solve_dynamic
 from ancf.solvers.modal import Modes, linear_modes
@@ -90,7 +93,9 @@ class DynamicAnalysis:
 
     def solve(self, system: System, progress=None, checkpoint=None, checkpoint_seconds=60.0, resume=None) -> Trajectory:
         """The motion at the output instants; the steps are counted, not recorded (memory does not
-        grow with them). SolverError and Interrupted keep the output reached in err.trajectory."""
+        grow with them). SolverError and Interrupted keep the output reached in err.trajectory.
+        A free motion of the structure is warned of (MechanismWarning): it may be meant."""
+        _warn_of_mechanism(system, "nothing resists it but its inertia")
         return solve_dynamic(
             system, self.t_end, self.step, integrator=self.integrator, newton=self.newton,
             output_times=self.output_times, progress=progress, step_history=False, checkpoint=checkpoint,
@@ -128,4 +133,13 @@ class ModalAnalysis:
     def solve(self, system: System) -> Modes:
         """The modes, with the state they are about."""
         about = self.static.solve(system) if self.about == "static" else None
+        if about is None:
+            _warn_of_mechanism(system, "its lowest modes have zero frequency")
         return linear_modes(system, self.modes, about=about)
+
+
+def _warn_of_mechanism(system: System, consequence: str) -> None:
+    """Warn of a free motion beyond the rigid motion of what the supports leave free (ancf.mechanisms)."""
+    motion = mechanism(system)
+    if motion is not None:
+        warnings.warn(f"{motion.describe()}: {consequence}", MechanismWarning, stacklevel=3)

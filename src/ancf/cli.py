@@ -25,7 +25,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from ancf import __version__
-from ancf.errors import ModelError, SolverError, caused_by_ctrl_c
+from ancf.errors import MechanismWarning, ModelError, SolverError, caused_by_ctrl_c
 from ancf.sweep import add_parser as add_sweep_parser
 
 DESCRIPTION = """\
@@ -388,18 +388,30 @@ def _solve_and_write(model, args, watch, out: Path, told: list[str]):
 
     if args.resume and model.analysis.kind != "dynamic":
         raise UsageError(f"--resume: {model.path} describes a {model.analysis.kind} analysis; only dynamic ones resume")
-    try:
-        with _ctrl_c_as_keyboard_interrupt():
-            results, stopped = _solve(model, args.quiet, watch, out, args.resume, args.checkpoint_every)
-    except (SolverError, KeyboardInterrupt) as err:  # a static or modal analysis keeps nothing
-        results, stopped = None, _stopped(err)
-    except ValueError as err:  # a checkpoint of another run
-        raise UsageError(f"--resume: {err}") from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", MechanismWarning)
+        try:
+            with _ctrl_c_as_keyboard_interrupt():
+                results, stopped = _solve(model, args.quiet, watch, out, args.resume, args.checkpoint_every)
+        except (SolverError, KeyboardInterrupt) as err:  # a static or modal analysis keeps nothing
+            results, stopped = None, _stopped(err)
+        except ModelError:  # the structure's or the checkpoint file's (which names --resume itself)
+            raise
+        except ValueError as err:
+            if not args.resume:
+                raise
+            raise UsageError(f"--resume: {err}") from None  # a checkpoint of another run
+    for w in caught:  # a free motion is told like the model's warnings, the others as they came
+        if issubclass(w.category, MechanismWarning):
+            told = told + [f"{model.path}: {w.message}"]
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     if results is not None:
         rho_inf = model.analysis.integrator.rho_inf if model.analysis.kind == "dynamic" else None
         told = told + plausibility_warnings(results, rho_inf)
-        for warning in told:
-            print(f"ancf: warning: {warning}", file=sys.stderr)
+    for warning in told:
+        print(f"ancf: warning: {warning}", file=sys.stderr)
+    if results is not None:
         results.statistics["compile_time_s"] = watch.seconds
         _write_results(results, model, out, None if stopped is None else str(stopped), told)
     return results, stopped
@@ -440,16 +452,19 @@ def _run(args, watch) -> int:
             _recover(target)
         except OSError as err:
             raise UsageError(f"--out {out}: cannot finish what a killed run left there ({err})") from None
+        error = None
         try:
             results, stopped = _solve_and_write(model, args, watch, target, geometry)
         except ModelError as err:
-            raise ModelError(f"{model.path}: {err}") from None
+            error = ModelError(f"{model.path}: {err}")
         except OSError as err:
-            raise UsageError(f"--out {out}: cannot write the results ({err})") from None
+            error = UsageError(f"--out {out}: cannot write the results ({err})")
+    if (error is not None or (stopped is not None and results is None)) and not existed:
+        with suppress(OSError):  # the directory this run made, empty: nothing of it is left
+            target.rmdir()
+    if error is not None:
+        raise error from None
     if stopped is not None:
-        if results is None and not existed:
-            with suppress(OSError):
-                target.rmdir()
         written = _what_was_written(results, model.analysis.kind, out, existed)
         raise Stopped(f"{stopped}. {written}", stopped.exit_code)
     if not args.quiet:

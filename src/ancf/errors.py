@@ -13,6 +13,11 @@ class ObjectivityWarning(UserWarning):
     """A joint method that a rigid rotation of the structure strains (method T at a kink in space)."""
 
 
+class MechanismWarning(UserWarning):
+    """A structure with a free motion (ancf.mechanisms) in a dynamic or modal analysis, where it may be
+    intended (statics refuses it)."""
+
+
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a dynamic analysis between two compiled stretches of steps; `trajectory`
     holds the output instants reached (a KeyboardInterrupt, so code that stops on it still does)."""

@@ -251,7 +251,15 @@ class System:
 
     def linear_solver(self, kind: str = "auto") -> LinearSolver:
         """The direct solver for Newton's matrix: "banded", "sparse", or by default the one that an
-        estimate of their cost prefers. Chosen (ordering and symbolic analysis) once per kind."""
+        estimate of their cost prefers. Chosen (ordering and symbolic analysis) once per kind.
+        A ModelError if the structure has no free coordinate: there is nothing to solve for."""
+        if self.n == 0:
+            names = ", ".join(repr(m.name) for m in self.structure.members)
+            members = f"member {names}" if len(self.structure.members) == 1 else f"members {names}"
+            raise ModelError(
+                f"the supports hold every node of the {members}: nothing can move or deform, so there is "
+                "nothing to solve"
+            )
         if kind not in self._solvers:
             groups = self.unknown_groups()
             self._solvers[kind] = choose_solver(self.pattern, groups, self.element_dofs(), self.constraint_dofs(), kind)

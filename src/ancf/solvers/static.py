@@ -4,8 +4,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ancf.errors import SolverError
+from ancf.errors import ModelError, SolverError
 from ancf.loads import applied_scale
+from ancf.mechanisms import free_motion
 from ancf.solvers.newton import (
     CONVERGED,
     FAILURES,
@@ -78,6 +79,12 @@ def solve_static(
     newton = newton or STATIC_NEWTON
     settings = newton.compiled()
     system.check_supported()
+    motion = free_motion(system)
+    if motion is not None:
+        raise ModelError(
+            f"{motion.describe()}: statics finds no equilibrium for it; support or brace it (a dynamic analysis "
+            "can run it)"
+        )
     plan = system.linear_solver()
     solver = plan.state()
     eq = system.equations(plan)
