@@ -25,20 +25,24 @@ from ancf.time_functions import TimeFunction
 GENTLE = 1e-6  # the warm-up's loads, relative to the analysis's: far from any limit, so Newton converges
 
 
+def _gentle(value):
+    """A load's value (a number, or a vector as a tuple) times GENTLE."""
+    return GENTLE * value if np.ndim(value) == 0 else tuple(GENTLE * v for v in value)
+
+
 def _gently_loaded(structure):
     """The structure with its loads (point, distributed, moments, gravity) scaled by GENTLE and its
     drives held still: the same types everywhere, but equilibrium and a time step converge in a
     couple of iterations, from rest (which a moving drive would not allow)."""
     return replace(
         structure,
-        moments=[replace(m, moment=GENTLE * m.moment) for m in structure.moments],
-        drives=[replace(d, x=None, y=None, angle=None) for d in structure.drives],
-        point_loads=[replace(p, force=tuple(GENTLE * f for f in p.force)) for p in structure.point_loads],
+        moments=[replace(m, moment=_gentle(m.moment)) for m in structure.moments],
+        drives=[replace(d, x=None, y=None, z=None, angle=None) for d in structure.drives],
+        point_loads=[replace(p, force=_gentle(p.force)) for p in structure.point_loads],
         distributed_loads=[
-            replace(d, force_per_length=tuple(GENTLE * f for f in d.force_per_length))
-            for d in structure.distributed_loads
+            replace(d, force_per_length=_gentle(d.force_per_length)) for d in structure.distributed_loads
         ],
-        gravity=tuple(GENTLE * g for g in structure.gravity),
+        gravity=_gentle(structure.gravity),
     )
 
 
