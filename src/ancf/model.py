@@ -449,9 +449,11 @@ class Structure:
         if self.dimension == 3:
             if angle is not None and axis is None:
                 raise ModelError(f"{where}: in space an angle turns the slope about an axis: give an axis (ax, ay, az)")
+            if axis is not None and angle is None:
+                raise ModelError(f"{where}: an axis without an angle turns nothing: give an angle or no axis")
             if axis is not None:
                 axis = _vector(axis, f"{where}: axis", 3)
-                norm = math.sqrt(sum(a * a for a in axis))
+                norm = math.hypot(*axis)  # without overflow or underflow of the squares
                 if not norm > 0:
                     raise ModelError(f"{where}: axis must not be zero")
                 axis = tuple(a / norm for a in axis)
