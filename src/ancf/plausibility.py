@@ -41,7 +41,7 @@ def disagreeing_joint_strains(results) -> list[str]:
         if relative.size and relative.max() > RECOVERIES_AGREE:
             i = int(np.argmax(relative))
             out.append(
-                f"joint {table.joint[j]} ({table.xy[j, 0]:g}, {table.xy[j, 1]:g}), member {table.member[j]} "
+                f"joint {table.joint[j]} ({', '.join(f'{x:g}' for x in table.xy[j])}), member {table.member[j]} "
                 f"{table.end[j]}: kinematic joint strain {table.strain[i, j]:.4g} and force-balance "
                 f"{table.force_strain[i, j]:.4g} differ by {relative[i]:.0%} ({_when(results, i)}): the mesh "
                 "is coarse for this joint; use the force-balance strain, or refine the members"
