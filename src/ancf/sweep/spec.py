@@ -102,7 +102,9 @@ def read_sweep(sweep) -> Sweep:
             set_value(copy.deepcopy(document), path, next(run[path] for run in runs if path in run))
         except KeyPathError as err:
             raise r.error(f'{origin}."{path}"', err) from None
-    return Sweep(source, base, document, tuple(origins), runs, _collect(r, data))
+    collect = _collect(r, data)
+    _check_points(r, collect, document, origins)
+    return Sweep(source, base, document, tuple(origins), runs, collect)
 
 
 def _base(r: _Reader, data: dict, folder: Path) -> Path:
@@ -233,6 +235,22 @@ def _collect(r: _Reader, data: dict) -> Collect:
         points=tuple(tuple(float(c) for c in p) for p in points),
         **flags,
     )
+
+
+def _check_points(r: _Reader, collect: Collect, document: dict, varied) -> None:
+    """Refuse a point of collect.points with another number of coordinates than the base model's
+    dimension (unless the sweep varies it): every run would fail at its end."""
+    model = document.get("model")
+    dimension = model.get("dimension", 2) if isinstance(model, dict) else 2
+    if "model.dimension" in varied or dimension not in (2, 3):
+        return  # each run's model file says what it is
+    for i, point in enumerate(collect.points):
+        if len(point) != dimension:
+            shape = "[x, y]" if dimension == 2 else "[x, y, z]"
+            raise r.error(
+                f"collect.points[{i}]",
+                f"{list(point)} has {len(point)} coordinates; the base model's dimension is {dimension}: give {shape}",
+            )
 
 
 def _is_integer(value) -> bool:
