@@ -132,8 +132,8 @@ CASES = [
     (
         "force nan",
         edited(L_FRAME, ("force = [0.3, -1.0]", "force = [nan, -1.0]")),
-        "loads.point[0]",
-        "force must be finite",
+        "loads.point[0].force",
+        "must be a finite number, got nan",
     ),
     ("rho_inf nan", DYNAMIC + "rho_inf = nan\n", "analysis.rho_inf", "must be a finite number, got nan"),
     # sizes, checked before anything is allocated

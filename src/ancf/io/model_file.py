@@ -195,13 +195,13 @@ def _count(value) -> int:
 
 
 def _vector(dimension: int):
-    """The check of a point or vector of the structure's dimension: [x, y] or [x, y, z]."""
+    """The check of a point or vector of the structure's dimension: [x, y] or [x, y, z], finite."""
     shape = "a pair of numbers [x, y]" if dimension == 2 else "three numbers [x, y, z]"
 
     def check(value) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != dimension:
             raise _Invalid(f"must be {shape} (the model's dimension is {dimension}), got {_describe(value)}")
-        return tuple(_number(v) for v in value)
+        return tuple(_finite(v) for v in value)
 
     return check
 
