@@ -617,6 +617,18 @@ def _static(t: _Table, *extra: str) -> StaticAnalysis:
     return StaticAnalysis(t.get("load_steps", _load_steps, StaticAnalysis.load_steps), newton, time)
 
 
+def _check_turns_something(t: _Table, system: System, angular_velocity, moving: np.ndarray) -> None:
+    """Refuse an initial rotation that moves no coordinate (its rates `moving`): in space, one about
+    the line of a straight structure's members, about which a cable has nothing to turn."""
+    omega = math.hypot(*np.ravel(angular_velocity))
+    if np.abs(moving).max(initial=0.0) <= 1e-9 * omega * (1.0 + np.abs(system.q0).max(initial=0.0)):
+        raise t.error(
+            "angular_velocity",
+            "the rotation moves nothing: every member lies on its axis through `about`, and a cable has "
+            "nothing to turn about its own axis (it carries no torsion)",
+        )
+
+
 def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
     kind = t.get("type", _one_of("static", "dynamic", "modal"), "static")
     if kind == "static":
@@ -662,12 +674,15 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
     zero = (0.0,) * d
     velocity, about = t.get("velocity", _vector(d), zero), t.get("about", _vector(d), zero)
     angular_velocity = t.get("angular_velocity", _finite if d == 2 else _vector(d), 0.0 if d == 2 else zero)
+    moving = np.zeros(system.n)
     try:  # the supports may forbid the motion: say so now, not after the static start
         if velocity != zero or np.any(angular_velocity):
-            rigid_velocity(system, velocity, angular_velocity, about)
+            moving = rigid_velocity(system, velocity, angular_velocity, about)
     except ValueError as err:
         key = "velocity" if velocity != zero else "angular_velocity"
         raise t.error(key, str(err).removeprefix("rigid_velocity: ")) from None
+    if velocity == zero and np.any(angular_velocity):
+        _check_turns_something(t, system, angular_velocity, moving)
     output_times = _output_times(t, t_end, step, system.N)
     return DynamicAnalysis(
         t_end, step, integrator, newton, output_times, start, velocity, angular_velocity, about
