@@ -393,8 +393,10 @@ def _solve_and_write(model, args, watch, out: Path, told: list[str]):
             results, stopped = _solve(model, args.quiet, watch, out, args.resume, args.checkpoint_every)
     except (SolverError, KeyboardInterrupt) as err:  # a static or modal analysis keeps nothing
         results, stopped = None, _stopped(err)
-    except ValueError as err:  # a checkpoint of another run
-        raise UsageError(f"--resume: {err}") from None
+    except ValueError as err:  # the model's (its start, its supports), or with --resume a checkpoint of another run
+        if args.resume and not isinstance(err, ModelError):
+            raise UsageError(f"--resume: {err}") from None
+        raise ModelError(str(err)) from None
     if results is not None:
         rho_inf = model.analysis.integrator.rho_inf if model.analysis.kind == "dynamic" else None
         told = told + plausibility_warnings(results, rho_inf)
@@ -413,9 +415,15 @@ def run(args) -> int:
         return _run(args, watch)
 
 
+def _remove_if_new(target: Path, existed: bool) -> None:
+    """Remove the --out directory if this run created it and wrote nothing into it."""
+    if not existed:
+        with suppress(OSError):
+            target.rmdir()
+
+
 def _run(args, watch) -> int:
     from ancf.io import read_model
-    from ancf.mesh import GeometryWarning
 
     try:
         import h5py  # noqa: F401
@@ -424,9 +432,9 @@ def _run(args, watch) -> int:
     out = Path(args.out)
     _check_output_dir(out)
     with warnings.catch_warnings(record=True) as caught:  # told on stderr and in summary.json
-        warnings.simplefilter("always", GeometryWarning)
+        warnings.simplefilter("always", UserWarning)  # the geometry's, a moment's along a cable, ...
         model = read_model(args.model)
-    geometry = [str(w.message) for w in caught if issubclass(w.category, GeometryWarning)]
+    told = [str(w.message) for w in caught if issubclass(w.category, UserWarning)]
     if args.t_end is not None:
         if model.analysis.kind != "dynamic":
             raise UsageError(f"--t-end: {model.path} describes a static analysis; --t-end is for dynamic ones")
@@ -435,21 +443,24 @@ def _run(args, watch) -> int:
         model = replace(model, analysis=model.analysis.until(args.t_end))
     target = out.resolve()
     existed = target.exists()
-    with _locked(target, out):
-        try:
-            _recover(target)
-        except OSError as err:
-            raise UsageError(f"--out {out}: cannot finish what a killed run left there ({err})") from None
-        try:
-            results, stopped = _solve_and_write(model, args, watch, target, geometry)
-        except ModelError as err:
-            raise ModelError(f"{model.path}: {err}") from None
-        except OSError as err:
-            raise UsageError(f"--out {out}: cannot write the results ({err})") from None
+    try:
+        with _locked(target, out):
+            try:
+                _recover(target)
+            except OSError as err:
+                raise UsageError(f"--out {out}: cannot finish what a killed run left there ({err})") from None
+            try:
+                results, stopped = _solve_and_write(model, args, watch, target, told)
+            except ModelError as err:
+                raise ModelError(f"{model.path}: {err}") from None
+            except OSError as err:
+                raise UsageError(f"--out {out}: cannot write the results ({err})") from None
+    except ModelError:  # refused as its analysis started (its start, its supports): nothing was written
+        _remove_if_new(target, existed)
+        raise
     if stopped is not None:
-        if results is None and not existed:
-            with suppress(OSError):
-                target.rmdir()
+        if results is None:
+            _remove_if_new(target, existed)
         written = _what_was_written(results, model.analysis.kind, out, existed)
         raise Stopped(f"{stopped}. {written}", stopped.exit_code)
     if not args.quiet:

@@ -10,7 +10,12 @@ class SolverError(RuntimeError):
 
 
 class ObjectivityWarning(UserWarning):
-    """A joint method that a rigid rotation of the structure strains (method T at a kink in space)."""
+    """A joint method that a rigid rotation of the structure strains (method T at a kink in space);
+    `point` is the joint's."""
+
+    def __init__(self, message: str, point: tuple[float, ...] = ()):
+        super().__init__(message)
+        self.point = point
 
 
 class Interrupted(KeyboardInterrupt):

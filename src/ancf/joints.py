@@ -181,6 +181,7 @@ class _Orientations:
     blocks: list[int]
     frames: list[np.ndarray]
     label: str  # where, in the user's terms
+    point: tuple[float, ...]
 
 
 def _transformation(b: _Builder, ends: _Orientations) -> list:
@@ -189,16 +190,15 @@ def _transformation(b: _Builder, ends: _Orientations) -> list:
     maps = [t.joint_map(first, frame) for frame in ends.frames]
     turning = [A for A in maps if not np.allclose(np.abs(A), np.eye(A.shape[0]), atol=1e-12)]  # not +-I
     if not t.objective_joint_maps and turning:
-        warnings.warn(
+        message = (
             f"{ends.label}: method T ('transformation') of slopes in space is not objective where members "
             "meet at an angle: a rigid rotation of the structure by a small angle phi about an axis out of "
             "the members' plane leaves a member's joint slope up to 2 sin(theta / 2) phi off its turned "
             "direction (theta: its angle to the first member), which strains its end element (length l) "
             "with 2 EI (that angle)^2 / l. Use method C ('constraint') where the joint can turn out of "
-            "that plane",
-            ObjectivityWarning,
-            stacklevel=2,
+            "that plane"
         )
+        warnings.warn(ObjectivityWarning(message, ends.point), stacklevel=2)
     b.share(ends.blocks, maps, t.orientation_reference(first))
     return []
 
@@ -280,8 +280,9 @@ def _clamp(b: _Builder, blocks: list[int]) -> None:
             b.set_block(s, lengths, b.T[s][:, d >= 0] @ clamp)
 
 
-def _orientations(b: _Builder, mesh: Mesh, nodes: list[int], where: str) -> _Orientations | None:
-    """The orientation blocks of the beam ends among these nodes (None if fewer than two)."""
+def _orientations(b: _Builder, mesh: Mesh, nodes: list[int], point: tuple[float, ...]) -> _Orientations | None:
+    """The orientation blocks of the beam ends among these nodes at the point (None if fewer than two)."""
+    where = f"the joint at {point}"
     with_orientation = [n for n in nodes if b.node_type[n].orientation is not None]
     if len(with_orientation) < 2:
         return None
@@ -289,7 +290,7 @@ def _orientations(b: _Builder, mesh: Mesh, nodes: list[int], where: str) -> _Ori
     if len(types) > 1:
         raise ModelError(f"{where}: members of different node types ({sorted(t.name for t in types)}) meet there")
     frames = [mesh.member_frame[mesh.node_member[n]] for n in with_orientation]
-    return _Orientations(types.pop(), _orientation_blocks(b, with_orientation), frames, where)
+    return _Orientations(types.pop(), _orientation_blocks(b, with_orientation), frames, where, point)
 
 
 def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
@@ -304,8 +305,7 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
     for p, nodes in enumerate(point_nodes):
         point = mesh.points[p]
         positions = [int(b.node_first_block[n]) for n in nodes]
-        where = f"the joint at {tuple(float(x) for x in point)}"
-        ends = _orientations(b, mesh, nodes, where)
+        ends = _orientations(b, mesh, nodes, tuple(float(x) for x in point))
         if len(nodes) > 1:
             b.share(positions, [np.eye(len(point))] * len(nodes), point)
         kind = supports.get(nodes[0])

@@ -23,7 +23,7 @@ from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError, ObjectivityWarning
 from ancf.initial import rigid_velocity
 from ancf.io.results import Results
-from ancf.mesh import GeometryWarning, build_mesh
+from ancf.mesh import build_mesh
 from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
 from ancf.solvers.generalized_alpha import GeneralizedAlpha
 from ancf.solvers.newton import Newton
@@ -496,21 +496,29 @@ def _culprit(structure: Structure, integration: str) -> str:
     return ""
 
 
+def _method_key(system: System, point: tuple[float, ...]) -> str:
+    """Key path of the setting that gives the joint at point its method: the last [[joints]] entry
+    there, or model.joint_method."""
+    p = system.mesh.find_point(point)
+    entries = [i for i, joint in enumerate(system.structure.joints) if system.mesh.find_point(joint.point) == p]
+    return f"joints[{entries[-1]}].method" if entries else "model.joint_method"
+
+
 def _system(file: Path, structure: Structure, integration: str) -> System:
     """The System; a ModelError from building it is given the key path of the item that caused it,
-    a warning about the geometry the file's name."""
+    a warning (about the geometry, a moment along a cable, ...) the file's name."""
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", GeometryWarning)
-        warnings.simplefilter("always", ObjectivityWarning)
+        warnings.simplefilter("always", UserWarning)
         try:
             system = System(structure, integration)
         except ModelError as err:
             raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
     for w in caught:
         if issubclass(w.category, ObjectivityWarning):  # a model file's results must not depend on its orientation
-            raise ModelError(f"{file}: {w.message} (a model file refuses it; the Python API warns)")
+            key = _method_key(system, w.message.point)
+            raise _Table({}, key, file).error(None, f"{w.message} (a model file refuses it; the Python API warns)")
     for w in caught:
-        message = f"{file}: {w.message}" if issubclass(w.category, GeometryWarning) else w.message
+        message = f"{file}: {w.message}" if issubclass(w.category, UserWarning) else w.message
         warnings.warn_explicit(message, w.category, w.filename, w.lineno)
     return system
 
