@@ -268,3 +268,29 @@ def test_a_run_in_space_with_a_moment_along_its_cable_warms_up_runs_and_tells_th
         f"ancf: warning: {told} (a cable carries no torsion); only the part normal to the axis turns it"
     ]
     assert any(w.startswith(told) for w in json.loads((tmp_path / "out" / "summary.json").read_text())["warnings"])
+
+
+FAR = r"the magnified shape reaches .*e\+29\d m, beyond the 1e\+150 m a perspective view can draw: give a smaller scale"
+
+
+@pytest.mark.parametrize(
+    "command, scale, message",
+    [
+        ("plot", "nan", "--scale must be a finite number, got nan"),
+        ("animate", "inf", "--scale must be a finite number, got inf"),
+        ("animate", "1e300", FAR),
+        ("plot", "1e300", FAR),
+    ],
+)
+def test_the_figures_of_a_run_in_space_refuse_a_scale_they_cannot_draw(tmp_path, capsys, command, scale, message):
+    """A NaN or inf --scale drew empty figures (plot) or failed in matplotlib (animate: 'Axis limits
+    cannot be NaN or Inf'); 1e300 gave 'Singular matrix' (plot) or an internal error (animate) in space."""
+    path = tmp_path / "tripod.toml"
+    path.write_text(TRIPOD.replace("elements = 4", "elements = 1"))
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    capsys.readouterr()
+    out = tmp_path / ("figures" if command == "plot" else "tripod.gif")
+    assert main([command, str(tmp_path / "out" / "results.h5"), "--out", str(out), "--scale", scale]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and re.fullmatch(f"ancf: error: {message}\n", err), err
+    assert not out.exists() or command == "plot" and scale == "1e300"  # (strain.png is written before the shape)

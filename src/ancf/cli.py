@@ -504,8 +504,15 @@ def _matplotlib_for(command: str) -> None:
         ) from None
 
 
+def _check_scale(scale: float) -> None:
+    """Refuse a --scale of plot or animate that is no finite number (it drew nothing, or failed in matplotlib)."""
+    if not math.isfinite(scale):
+        raise UsageError(f"--scale must be a finite number, got {scale}")
+
+
 def plot(args) -> int:
     """`ancf plot`: figures of a results.h5 file."""
+    _check_scale(args.scale)
     _matplotlib_for("plot")
     from ancf.io.figures import write_figures
 
@@ -521,6 +528,7 @@ def plot(args) -> int:
 
 def animate_command(args) -> int:
     """`ancf animate`: a GIF or MP4 of a results.h5 file's deformed shape over time (or its modes)."""
+    _check_scale(args.scale)
     _matplotlib_for("animate")
     from ancf.io.animation import animate
 

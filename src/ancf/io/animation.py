@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ancf.io.figures import MODE_AMPLITUDE, open_results
+from ancf.io.figures import MODE_AMPLITUDE, check_perspective, open_results
 
 WRITERS = {".gif": "pillow", ".mp4": "ffmpeg"}
 FRAMES_PER_MODE = 24
@@ -47,6 +47,8 @@ def animate(results_file: Path, out: Path, scale: float = 1.0, fps: int = 20, ma
     low, high = every.min(axis=0), every.max(axis=0)
     margin = 0.05 * max(high - low) + 1e-12
     space = every.shape[1] == 3  # in space a perspective view
+    if space:
+        check_perspective(every)
     fig = plt.figure(figsize=(6, 5.5), layout="constrained")
     ax = fig.add_subplot(projection="3d" if space else None)
     for r in reference:

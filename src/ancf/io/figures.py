@@ -12,6 +12,7 @@ from ancf.io.results import FORMAT
 MAX_CURVES = 8
 MAX_MODES = 6
 MODE_AMPLITUDE = 0.1  # drawn largest mode displacement, a fraction of the structure's size
+PERSPECTIVE_REACH = 1e150  # [m] the farthest coordinate a perspective view projects (it squares them)
 
 
 def _instants(n: int) -> list[int]:
@@ -29,6 +30,17 @@ def _axes(fig, rows: int, columns: int, index: int, space: bool):
     return fig.add_subplot(rows, columns, index, projection="3d" if space else None)
 
 
+def check_perspective(points: np.ndarray) -> None:
+    """Refuse points in space beyond PERSPECTIVE_REACH (a shape magnified too much): matplotlib's
+    projection of them overflows."""
+    reach = np.abs(points).max(initial=0.0)
+    if reach > PERSPECTIVE_REACH:
+        raise ValueError(
+            f"the magnified shape reaches {reach:.3g} m, beyond the {PERSPECTIVE_REACH:g} m a perspective view "
+            "can draw: give a smaller scale"
+        )
+
+
 def _frame_shape(ax, points: np.ndarray, axes_of=(0, 1)) -> None:
     """Equal scales on every axis, labelled with the coordinates shown (axes_of: which two, None
     for a perspective view in space): a flat view an equal aspect, a perspective a box shaped like
@@ -39,6 +51,7 @@ def _frame_shape(ax, points: np.ndarray, axes_of=(0, 1)) -> None:
         ax.set_ylabel(f"{names[axes_of[1]]} [m]")
         ax.set_aspect("equal")
         return
+    check_perspective(points)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
