@@ -23,7 +23,7 @@ from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError, ObjectivityWarning
 from ancf.initial import rigid_velocity
 from ancf.io.results import Results
-from ancf.mesh import GeometryWarning, build_mesh
+from ancf.mesh import build_mesh
 from ancf.model import MEMBER_KINDS, Material, Section, Structure, check_name
 from ancf.solvers.generalized_alpha import GeneralizedAlpha
 from ancf.solvers.newton import Newton
@@ -195,13 +195,13 @@ def _count(value) -> int:
 
 
 def _vector(dimension: int):
-    """The check of a point or vector of the structure's dimension: [x, y] or [x, y, z]."""
+    """The check of a point or vector of the structure's dimension: [x, y] or [x, y, z], finite."""
     shape = "a pair of numbers [x, y]" if dimension == 2 else "three numbers [x, y, z]"
 
     def check(value) -> tuple[float, ...]:
         if not isinstance(value, list) or len(value) != dimension:
             raise _Invalid(f"must be {shape} (the model's dimension is {dimension}), got {_describe(value)}")
-        return tuple(_number(v) for v in value)
+        return tuple(_finite(v) for v in value)
 
     return check
 
@@ -496,21 +496,29 @@ def _culprit(structure: Structure, integration: str) -> str:
     return ""
 
 
+def _method_key(system: System, point: tuple[float, ...]) -> str:
+    """Key path of the setting that gives the joint at point its method: the last [[joints]] entry
+    there, or model.joint_method."""
+    p = system.mesh.find_point(point)
+    entries = [i for i, joint in enumerate(system.structure.joints) if system.mesh.find_point(joint.point) == p]
+    return f"joints[{entries[-1]}].method" if entries else "model.joint_method"
+
+
 def _system(file: Path, structure: Structure, integration: str) -> System:
     """The System; a ModelError from building it is given the key path of the item that caused it,
-    a warning about the geometry the file's name."""
+    a warning (about the geometry, a moment along a cable, ...) the file's name."""
     with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", GeometryWarning)
-        warnings.simplefilter("always", ObjectivityWarning)
+        warnings.simplefilter("always", UserWarning)
         try:
             system = System(structure, integration)
         except ModelError as err:
             raise _Table({}, _culprit(structure, integration), file).error(None, err) from None
     for w in caught:
         if issubclass(w.category, ObjectivityWarning):  # a model file's results must not depend on its orientation
-            raise ModelError(f"{file}: {w.message} (a model file refuses it; the Python API warns)")
+            key = _method_key(system, w.message.point)
+            raise _Table({}, key, file).error(None, f"{w.message} (a model file refuses it; the Python API warns)")
     for w in caught:
-        message = f"{file}: {w.message}" if issubclass(w.category, GeometryWarning) else w.message
+        message = f"{file}: {w.message}" if issubclass(w.category, UserWarning) else w.message
         warnings.warn_explicit(message, w.category, w.filename, w.lineno)
     return system
 
@@ -617,6 +625,18 @@ def _static(t: _Table, *extra: str) -> StaticAnalysis:
     return StaticAnalysis(t.get("load_steps", _load_steps, StaticAnalysis.load_steps), newton, time)
 
 
+def _check_turns_something(t: _Table, system: System, angular_velocity, moving: np.ndarray) -> None:
+    """Refuse an initial rotation that moves no coordinate (its rates `moving`): in space, one about
+    the line of a straight structure's members, about which a cable has nothing to turn."""
+    omega = math.hypot(*np.ravel(angular_velocity))
+    if np.abs(moving).max(initial=0.0) <= 1e-9 * omega * (1.0 + np.abs(system.q0).max(initial=0.0)):
+        raise t.error(
+            "angular_velocity",
+            "the rotation moves nothing: every member lies on its axis through `about`, and a cable has "
+            "nothing to turn about its own axis (it carries no torsion)",
+        )
+
+
 def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
     kind = t.get("type", _one_of("static", "dynamic", "modal"), "static")
     if kind == "static":
@@ -662,12 +682,15 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
     zero = (0.0,) * d
     velocity, about = t.get("velocity", _vector(d), zero), t.get("about", _vector(d), zero)
     angular_velocity = t.get("angular_velocity", _finite if d == 2 else _vector(d), 0.0 if d == 2 else zero)
+    moving = np.zeros(system.n)
     try:  # the supports may forbid the motion: say so now, not after the static start
         if velocity != zero or np.any(angular_velocity):
-            rigid_velocity(system, velocity, angular_velocity, about)
+            moving = rigid_velocity(system, velocity, angular_velocity, about)
     except ValueError as err:
         key = "velocity" if velocity != zero else "angular_velocity"
         raise t.error(key, str(err).removeprefix("rigid_velocity: ")) from None
+    if velocity == zero and np.any(angular_velocity):
+        _check_turns_something(t, system, angular_velocity, moving)
     output_times = _output_times(t, t_end, step, system.N)
     return DynamicAnalysis(
         t_end, step, integrator, newton, output_times, start, velocity, angular_velocity, about
