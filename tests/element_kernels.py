@@ -4,8 +4,11 @@ import numpy as np
 
 from ancf.assembly import element_energies, element_forces
 from ancf.elements.base import CHUNK, ElementType
+from ancf.geometry import member_frame
 
 PROPERTIES = {"EA": 2.0e4, "EI": 3.0, "rho_A": 5.0, "lumped_mass": 0.0}
+# what beams in space with a section frame read besides (a section of other proportions than EI's)
+PROPERTIES |= {"EI_y": 2.0, "GJ": 1.5, "GA_y": 7.0e3, "GA_z": 6.0e3, "rho_I": 0.02, "rho_I_y": 0.013}
 
 
 def properties(k: int, **values) -> dict:
@@ -16,17 +19,20 @@ def properties(k: int, **values) -> dict:
     return out
 
 
-def straight(t: ElementType, L: float, direction=None, start=None) -> np.ndarray:
+def straight(t: ElementType, L: float, direction=None, start=None, frame=None) -> np.ndarray:
     """Element coordinates of a straight element of length L from `start` (None: the origin) along
-    the unit `direction` (None: +x)."""
+    the unit `direction` (None: +x), its section turned as the columns of `frame` (d x d, axis
+    first; None: the mesh's frame of the direction, ancf.geometry.member_frame)."""
     d = t.dimension
     direction = np.eye(d)[0] if direction is None else np.asarray(direction, dtype=float)
+    frame = member_frame(direction) if frame is None else np.asarray(frame, dtype=float)
+    direction = frame[:, 0]
     start = np.zeros(d) if start is None else np.asarray(start, dtype=float)
     values = []
     for node in range(t.nodes):
         xi = node / (t.nodes - 1)
-        for block in t.blocks:
-            values.append(start + xi * L * direction if block.is_position else direction)
+        position = (start + xi * L * direction)[None]
+        values += [v[0] for v in t.node_type.reference(position, frame[None])]
     return np.concatenate(values)
 
 

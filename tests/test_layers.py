@@ -22,7 +22,7 @@ LAYERS = [
     ["errors", "dispatch", "quadrature", "time_functions", "geometry", "mapping"],
     ["constraints", "loads"],
     ["elements.base", "elements.nodes", "elements.hermite"],
-    ["elements.cable2d", "elements.cable3d", "elements.bar"],
+    ["elements.cable2d", "elements.cable3d", "elements.bar", "elements.beam3d"],
     ["elements"],
     ["model"],
     ["mesh"],
