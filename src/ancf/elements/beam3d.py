@@ -49,7 +49,7 @@ from ancf.elements import hermite
 from ancf.elements.base import CHUNK, ElementType, SectionSample, batch_energies, batch_forces, coordinates
 from ancf.elements.hermite import MASS, basis
 from ancf.elements.nodes import POINT_GRADIENTS_3D
-from ancf.quadrature import Rule, gauss
+from ancf.quadrature import Rule, gauss, lobatto3
 
 # The element's coordinates as 8 vector slots of 3 components: coordinate 3 a + x is component x
 # of slot a. Slots of the centre line's Hermite functions (r_A, r_xA, r_B, r_xB) and of the directors.
@@ -129,36 +129,44 @@ class Integration:
         return self.rules[group]
 
 
-def integration(name: str) -> Integration:
-    """The named integration variant: the number of Gauss points per group of terms. The names are
-    the structure's integration option (ancf.System), shared with the cables: reduced rules by
-    default, exact ones with "gauss".
+NODES = Rule("lobatto2", np.array([0.0, 1.0]), np.array([0.5, 0.5]), 1)
+"""The 2-point Lobatto (trapezoidal) rule: the element's ends."""
 
-    ``"lobatto"`` (the default, reduced): 2 points for the shear terms, which removes the shear
-    locking of slender members (the linearized shear strain v' - theta of the cubic centre line and
-    the linear directors is quadratic, and a 2-point rule asks it to vanish only at two points), 2
-    for bending, twist and the section's own terms (the section strains of linearly interpolated
-    unit directors that turn by an angle phi over an element, -xi (1 - xi)(1 - cos phi), are equal
-    at the two points, so the nodal lengths can take them up) and 3 for the axial term.
+
+def integration(name: str) -> Integration:
+    """The named integration variant: the rule of each group of terms. The names are the
+    structure's integration option (ancf.System), shared with the cables.
+
+    ``"lobatto"`` (the default): the shear terms at the element's ends (2-point Lobatto), the axial
+    term at 3 Lobatto points (as the cable's default), bending, twist and the section's own terms
+    at 2 Gauss points. In this measure bending reads the centre line (r0''), not the directors, so
+    a director enters the shear and the section terms only: sampled at the nodes, where the
+    nodal r_y, r_z are free to follow r_x, the shear constraint of a slender member costs the
+    cubic centre line nothing, and one element carries a linearly varying moment exactly; at
+    Gauss points inside the element it forces v' to be linear there, and the element bends with
+    constant curvature (tests/test_beam3d.py measures both). The section strains of linearly
+    interpolated unit directors that turn by phi over an element, -xi (1 - xi)(1 - cos phi), are
+    equal at the two Gauss points, so that the nodal lengths can take them up. Every rule is still
+    exact for the linearized element where it matters for its rank: the element has just its six
+    rigid motions as zero-energy modes.
     ``"gauss"`` (full): every term exact for the nonlinear energy of a straight element (axial 5,
-    shear 4, twist 2, bending 3, section 3 points).
+    shear 4, twist 2, bending 3, section 3 Gauss points).
     """
     if name == "lobatto":
-        rules = {"axial": gauss(3), "shear": gauss(2), "twist": gauss(2), "bending": gauss(2), "section": gauss(2)}
+        rules = {"axial": lobatto3(), "shear": NODES, "twist": gauss(2), "bending": gauss(2), "section": gauss(2)}
     elif name == "gauss":
         rules = {"axial": gauss(5), "shear": gauss(4), "twist": gauss(2), "bending": gauss(3), "section": gauss(3)}
     else:
-        raise ValueError(f"unknown integration {name!r}; choose 'lobatto' (reduced) or 'gauss' (full)")
+        raise ValueError(f"unknown integration {name!r}; choose 'lobatto' or 'gauss'")
     return Integration(name, rules)
 
 
 INTEGRATIONS = ("lobatto", "gauss")
 
 
-def strain_table(integration_name: str):
-    """The kernels' table of (term, point) rows: B (R, 8, 8), power of 1/L (R,), constant (R,),
-    term index (R,) into TERMS, weight (R,) of the point on [0, 1]."""
-    ig = integration(integration_name)
+def strain_table(ig: Integration):
+    """The kernels' table of (term, point) rows of an integration: B (R, 8, 8), power of 1/L (R,),
+    constant (R,), term index (R,) into TERMS, weight (R,) of the point on [0, 1]."""
     B, power, constant, term, weight = [], [], [], [], []
     for t, st in enumerate(TERMS):
         rule = ig.rule(st.group)
@@ -353,7 +361,7 @@ def parameters(lengths, properties: dict, integration_name: str) -> Beam3DParame
         [t.factor * np.broadcast_to(np.asarray(properties[t.stiffness], dtype=float), lengths.shape) for t in TERMS],
         axis=1,
     )
-    B, power, constant, term, weight = strain_table(integration_name)
+    B, power, constant, term, weight = strain_table(integration(integration_name))
 
     def per_element(name):
         return np.ascontiguousarray(np.broadcast_to(np.asarray(properties[name], dtype=float), lengths.shape))
