@@ -134,7 +134,9 @@ class _Builder:
         self.T[b] = 0.0
         self.dofs[b, : len(dofs)] = dofs
         self.T[b, : T.shape[0], : T.shape[1]] = T
-        self.offset[b] = 0.0 if offset is None else offset
+        self.offset[b] = 0.0
+        if offset is not None:  # a position's offset is shorter than a row when a node has a larger block
+            self.offset[b, : len(offset)] = offset
 
     def share(self, blocks: list[int], maps: list[np.ndarray], values) -> None:
         """Blocks b_i = maps[i] @ g for new coordinates g of reference value `values`."""

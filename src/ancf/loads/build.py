@@ -68,7 +68,7 @@ def _on_block(cmap, b: int, force, n: int) -> np.ndarray:
     F = np.zeros(n)
     for c, d in enumerate(cmap.dofs[b]):
         if d >= 0:
-            F[d] += cmap.T[b, :, c] @ np.asarray(force, dtype=float)
+            F[d] += cmap.T[b, : len(force), c] @ np.asarray(force, dtype=float)  # rows beyond the block's are 0
     return F
 
 
