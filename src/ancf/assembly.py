@@ -50,13 +50,15 @@ def element_arrays(element_type: ElementType, group: ElementGroup, mesh: Mesh, c
     sizes = np.array([b.size for b in t.blocks] * t.nodes)
     starts = np.concatenate([[0], np.cumsum(sizes)])
     blocks = (cmap.node_first_block[group.nodes][:, :, None] + np.arange(nb)).reshape(len(els), t.nodes * nb)
-    dofs = np.concatenate([cmap.dofs[blocks[:, i], :size] for i, size in enumerate(sizes)], axis=1)
+    dofs = np.zeros((len(els), c), dtype=np.int64)
     T = np.zeros((len(els), c, c))
     offsets = np.zeros((len(els), c))
-    for i, size in enumerate(sizes):
+    for i, size in enumerate(sizes):  # an empty group's blocks may be wider than the map's rows: nothing to copy
         s = slice(starts[i], starts[i + 1])
-        T[:, s, s] = cmap.T[blocks[:, i], :size, :size]
-        offsets[:, s] = cmap.offset[blocks[:, i], :size]
+        if len(els):
+            dofs[:, s] = cmap.dofs[blocks[:, i], :size]
+            T[:, s, s] = cmap.T[blocks[:, i], :size, :size]
+            offsets[:, s] = cmap.offset[blocks[:, i], :size]
     identity = np.all(dofs >= 0, axis=1) & np.all(T == np.eye(c), axis=(1, 2)) & np.all(offsets == 0, axis=1)
     mapped = np.where(identity, -1, np.cumsum(~identity) - 1)
     block_start = t.slot_block_start()

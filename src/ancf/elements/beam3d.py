@@ -137,23 +137,32 @@ def integration(name: str) -> Integration:
     """The named integration variant: the rule of each group of terms. The names are the
     structure's integration option (ancf.System), shared with the cables.
 
-    ``"lobatto"`` (the default): the shear terms at the element's ends (2-point Lobatto), the axial
-    term at 3 Lobatto points (as the cable's default), bending, twist and the section's own terms
-    at 2 Gauss points. In this measure bending reads the centre line (r0''), not the directors, so
-    a director enters the shear and the section terms only: sampled at the nodes, where the
-    nodal r_y, r_z are free to follow r_x, the shear constraint of a slender member costs the
-    cubic centre line nothing, and one element carries a linearly varying moment exactly; at
-    Gauss points inside the element it forces v' to be linear there, and the element bends with
-    constant curvature (tests/test_beam3d.py measures both). The section strains of linearly
-    interpolated unit directors that turn by phi over an element, -xi (1 - xi)(1 - cos phi), are
-    equal at the two Gauss points, so that the nodal lengths can take them up. Every rule is still
-    exact for the linearized element where it matters for its rank: the element has just its six
-    rigid motions as zero-energy modes.
+    ``"lobatto"`` (the default): the shear and the section's own terms at the element's ends
+    (2-point Lobatto), the axial term at 3 Lobatto points (as the cable's default), bending and twist
+    at 2 Gauss points. Measured in tests/test_beam3d.py:
+
+    - shear: bending reads the centre line (r0''), not the directors, so a director enters only the
+      shear and the section terms. Sampled at the nodes, where the nodal r_y, r_z are free to follow
+      r_x, the shear constraint of a slender member costs the cubic centre line nothing: one element
+      carries a tip force's linear moment exactly, at every slenderness (no shear locking). At Gauss
+      points inside the element it makes v' linear in the clamped element, which then bends at
+      constant curvature (3/4 of the tip deflection with one element, converging as 1 - 1/(4 n^2)).
+      Either way the measure has no shear flexibility (the directors take up the shear at no cost):
+      a stocky member deflects as Euler-Bernoulli, without Timoshenko's P L / (k G A).
+    - section: linearly interpolated unit directors that turn by phi over an element are shorter
+      inside it, eps_yy = -xi (1 - xi)(1 - cos phi). Sampled at Gauss points that strain is penalized
+      with EA, which dwarfs GJ and EI: a cantilever twisted or bent by 1 rad over 4 elements locks
+      (it turns about half as far). At the nodes the strain is the nodal directors' own.
+    - twist: the linear directors give kappa_1 = sin(phi) / L_e over an element turning by phi, so
+      an element's torque is GJ sin(2 phi) / (2 L_e): keep phi well below 45 degrees per element (a
+      torque beyond GJ / (2 L_e) has no equilibrium).
+
+    Every rule keeps the linearized element's rank: its six rigid motions are its only zero-energy modes.
     ``"gauss"`` (full): every term exact for the nonlinear energy of a straight element (axial 5,
-    shear 4, twist 2, bending 3, section 3 Gauss points).
+    shear 4, twist 2, bending 3, section 3 Gauss points); it locks as said above.
     """
     if name == "lobatto":
-        rules = {"axial": lobatto3(), "shear": NODES, "twist": gauss(2), "bending": gauss(2), "section": gauss(2)}
+        rules = {"axial": lobatto3(), "shear": NODES, "twist": gauss(2), "bending": gauss(2), "section": NODES}
     elif name == "gauss":
         rules = {"axial": gauss(5), "shear": gauss(4), "twist": gauss(2), "bending": gauss(3), "section": gauss(3)}
     else:

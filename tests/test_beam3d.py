@@ -1,0 +1,486 @@
+"""The fully parameterized beam in space (ancf.elements.beam3d) against independent truth.
+
+The kernels against finite differences of their own energy; rigid motions; patch tests against
+energies derived here for the element's interpolation (uniform stretch, shear, twist, constant
+curvature in both planes); the mass matrix against rigid motions; cantilevers under a tip force
+(through ancf.Structure) and a tip torque (assembled here: no moment load acts on gradient nodes
+yet) against beam theory.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from element_kernels import energies, forces, mass_matrix, properties, scales, straight
+
+import ancf
+from ancf.assembly import element_forces
+from ancf.elements.base import CHUNK
+from ancf.elements.beam3d import BEAM3D, Integration, integration, strain_table
+from ancf.geometry import rotation_about
+from ancf.model import Material, Member, Section
+
+t = BEAM3D
+L = 0.3
+RULES = t.integrations
+ROTATIONS = [((0.3, -1.0, 2.0), 0.7), ((1.0, 0.0, 0.0), np.pi), ((0.0, 1.0, 1.0), np.pi), ((-2.0, 0.5, 0.1), 2.9)]
+
+
+def deformed(seed, size=0.25):
+    rng = np.random.default_rng(seed)
+    return straight(t, L) + size * rng.standard_normal(t.coordinates) * scales(t, L)
+
+
+def element(nodes) -> np.ndarray:
+    """Element coordinates from two nodes' (r, r_x, r_y, r_z)."""
+    return np.concatenate([np.concatenate(n) for n in nodes])
+
+
+def turned(e, R, shift=None):
+    """Coordinates of the element moved rigidly: every vector turned by R, positions shifted too."""
+    v = e.reshape(8, 3) @ R.T
+    v[[0, 4]] += 0.0 if shift is None else shift
+    return v.ravel()
+
+
+def strain_energy(e, lengths, rule="lobatto", **props):
+    return energies(t, np.atleast_2d(e), lengths, rule, **props)[1]
+
+
+# ---------------------------------------------------------------------------- the kernels
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("seed", range(3))
+def test_force_is_the_gradient_of_the_energy_and_the_tangent_that_of_the_force(rule, seed):
+    e = deformed(seed)
+    f, k = forces(t, e, L, rule)
+    f_fd, k_fd = np.empty_like(f), np.empty_like(k)
+    for i in range(t.coordinates):
+        h = 1e-6 * max(1.0, abs(e[i]))
+        ep, em = e.copy(), e.copy()
+        ep[i] += h
+        em[i] -= h
+        f_fd[i] = (strain_energy(ep, L, rule) - strain_energy(em, L, rule)) / (2 * h)
+        k_fd[:, i] = (forces(t, ep, L, rule, with_tangent=False)[0] - forces(t, em, L, rule, with_tangent=False)[0]) / (
+            2 * h
+        )
+    assert np.abs(f - f_fd).max() < 1e-8 * np.abs(f).max()
+    assert np.abs(k - k_fd).max() < 1e-8 * np.abs(k).max()
+    assert np.array_equal(k, k.T)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_the_element_has_only_its_six_rigid_motions_as_zero_energy_modes(rule):
+    _, k = forces(t, straight(t, L), L, rule)
+    eigenvalues = np.linalg.eigvalsh(k)
+    assert np.sum(np.abs(eigenvalues) < 1e-9 * eigenvalues.max()) == 6
+    assert eigenvalues.min() > -1e-9 * eigenvalues.max()
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("axis,angle", ROTATIONS)
+def test_a_rigid_motion_has_no_strain_energy_and_no_force(rule, axis, angle):
+    R = rotation_about(axis, angle)
+    e = turned(straight(t, L), R, np.array([3.1, -7.2, 0.4]))
+    f, _ = forces(t, e, L, rule, with_tangent=False)
+    f_unit, _ = forces(t, deformed(1, size=0.5), L, rule, with_tangent=False)
+    assert np.abs(f).max() < 1e-11 * np.abs(f_unit).max()
+    assert strain_energy(e, L, rule) < 1e-22 * strain_energy(deformed(1, size=0.5), L, rule)
+    v = t.section_values(np.repeat(e[None], 5, axis=0), np.full(5, L), np.linspace(0, 1, 5))
+    assert np.abs(v.strain).max() < 1e-14 and np.abs(v.curvature).max() < 1e-13
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("axis,angle", ROTATIONS)
+def test_turning_a_deformed_element_keeps_its_energy_and_turns_its_force(rule, axis, angle):
+    R = rotation_about(axis, angle)
+    e = deformed(5)
+    f, k = forces(t, e, L, rule)
+    f_turned, k_turned = forces(t, turned(e, R, np.array([0.5, 2.0, -1.0])), L, rule)
+    assert strain_energy(turned(e, R), L, rule) == pytest.approx(strain_energy(e, L, rule), rel=1e-13)
+    assert np.abs(f_turned - turned(f, R)).max() < 1e-13 * np.abs(f).max()
+    Q = np.kron(np.eye(8), R)
+    assert np.abs(k_turned - Q @ k @ Q.T).max() < 1e-13 * np.abs(k).max()
+
+
+# ---------------------------------------------------------------------------- patch tests
+
+EXACT = {"EA": 2.0e4, "GA_y": 7.0e3, "GA_z": 6.0e3, "GJ": 1.5, "EI_y": 2.0, "EI": 3.0}  # element_kernels' PROPERTIES
+assert all(properties(1)[k][0] == v for k, v in EXACT.items())
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_a_uniform_stretch_has_the_energy_of_its_axial_strain(rule):
+    stretch = 1.07
+    ex, ey, ez = np.eye(3)
+    e = element([(np.zeros(3), stretch * ex, ey, ez), (stretch * L * ex, stretch * ex, ey, ez)])
+    eps = 0.5 * (stretch**2 - 1.0)
+    assert strain_energy(e, L, rule) == pytest.approx(0.5 * EXACT["EA"] * eps**2 * L, rel=1e-13)
+    assert t.section_values(e[None], np.array([L]), np.array([0.37])).strain[0] == pytest.approx(eps, rel=1e-13)
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("plane", ["y", "z"])
+def test_a_uniform_shear_has_the_energy_of_its_shear_strain(rule, plane):
+    """The directors tilted by beta towards the axis, still unit and orthogonal: gamma = sin beta."""
+    beta = 0.2
+    ex, ey, ez = np.eye(3)
+    c, s = math.cos(beta), math.sin(beta)
+    d2, d3 = (c * ey + s * ex, ez) if plane == "y" else (ey, c * ez + s * ex)
+    e = element([(np.zeros(3), ex, d2, d3), (L * ex, ex, d2, d3)])
+    GA = EXACT["GA_y" if plane == "y" else "GA_z"]
+    assert strain_energy(e, L, rule) == pytest.approx(0.5 * GA * s**2 * L, rel=1e-13)
+
+
+def twisted(n, rate, length=1.0):
+    """Elements (n, 24) of a straight member along x whose unit directors turn about the axis at `rate`."""
+    ex = np.eye(3)[0]
+    nodes = []
+    for i in range(n + 1):
+        x, a = length * i / n, rate * length * i / n
+        c, s = math.cos(a), math.sin(a)
+        nodes.append((x * ex, ex, np.array([0.0, c, s]), np.array([0.0, -s, c])))
+    return np.stack([element(nodes[i : i + 2]) for i in range(n)])
+
+
+def twist_energy(n, rate, rule, length=1.0):
+    """The element's energy of `twisted`, derived: over an element the directors turn by phi = rate
+    length / n; interpolated linearly between unit nodal values d2 = ((1 - xi) + xi cos phi, xi sin
+    phi) in the section's plane (and d3 alike) they give kappa_1 = sin(phi) / L_e, constant, no
+    shear, gamma_yz = 0 and eps_yy = eps_zz = -xi (1 - xi)(1 - cos phi), integrated by the section rule."""
+    Le, phi = length / n, rate * length / n
+    rule_of_section = integration(rule).rule("section")
+    moment4 = float(np.sum(rule_of_section.weights * (rule_of_section.points * (1 - rule_of_section.points)) ** 2))
+    per_element = 0.5 * EXACT["GJ"] * math.sin(phi) ** 2 / Le + EXACT["EA"] * Le * (1 - math.cos(phi)) ** 2 * moment4
+    return n * per_element
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_a_uniform_twist_has_the_derived_energy_and_converges_to_gj_twist_squared(rule):
+    rate = 1.3  # rad per unit length over a member of length 1
+    exact = 0.5 * EXACT["GJ"] * rate**2
+    errors = []
+    for n in (1, 2, 4, 8, 16):
+        e = twisted(n, rate)
+        U = strain_energy(e, np.full(n, 1.0 / n), rule)
+        assert U == pytest.approx(twist_energy(n, rate, rule), rel=1e-12)
+        errors.append(abs(U / exact - 1.0))
+        curvature = t.section_values(e, np.full(n, 1.0 / n), np.full(n, 0.3)).curvature
+        assert np.allclose(curvature[:, 0], math.sin(rate / n) * n, rtol=1e-12)
+        assert np.abs(curvature[:, 1:]).max() < 1e-12
+    assert all(b < a / 3 for a, b in zip(errors[1:], errors[2:]))  # second order in the element's twist angle
+
+
+def arc(n, curvature, plane, length=1.0):
+    """Elements (n, 24) of an arc of constant curvature in the x-y plane (bending about z) or the x-z
+    plane (about y), the directors following the centre line's frame."""
+    nodes = []
+    for i in range(n + 1):
+        s = length * i / n
+        a = curvature * s
+        r = np.array([math.sin(a), 1.0 - math.cos(a), 0.0]) / curvature
+        tangent, normal = np.array([math.cos(a), math.sin(a), 0.0]), np.array([-math.sin(a), math.cos(a), 0.0])
+        if plane == "y":  # bending about the section's y axis: the arc turns towards +z
+            swap = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 1.0, 0.0]])
+            nodes.append((swap @ r, swap @ tangent, np.array([0.0, 1.0, 0.0]), swap @ normal))
+        else:
+            nodes.append((r, tangent, normal, np.array([0.0, 0.0, 1.0])))
+    return np.stack([element(nodes[i : i + 2]) for i in range(n)])
+
+
+@pytest.mark.parametrize("rule", RULES)
+@pytest.mark.parametrize("plane", ["y", "z"])
+def test_constant_curvature_has_the_bending_energy_in_each_plane_with_mesh_convergence(rule, plane):
+    curvature = 2.0  # the member of length 1 turns by 2 rad
+    EI = EXACT["EI_y" if plane == "y" else "EI"]
+    exact = 0.5 * EI * curvature**2
+    errors = []
+    for n in (8, 16, 32, 64):
+        e = arc(n, curvature, plane)
+        errors.append(abs(strain_energy(e, np.full(n, 1.0 / n), rule) / exact - 1.0))
+        kappa = t.section_values(e, np.full(n, 1.0 / n), np.full(n, 0.5)).curvature
+        bending = kappa[:, 1] if plane == "y" else kappa[:, 2]
+        phi = curvature / n  # at the middle kappa sin(phi) / phi = kappa (1 - phi^2 / 6 ...)
+        assert np.allclose(np.abs(bending), curvature, rtol=phi**2 / 4)
+        assert np.abs(kappa[:, 0]).max() < 1e-12 and np.abs(kappa[:, 2 if plane == "y" else 1]).max() < 1e-12
+    assert errors[-1] < 2e-4
+    assert all(b < a for a, b in zip(errors, errors[1:]))
+
+
+# ---------------------------------------------------------------------------- mass
+
+
+def test_the_mass_matrix_is_positive_and_moves_rigidly_with_the_sections_inertia():
+    rho_A, rho_I, rho_I_y, w = 5.0, 0.02, 0.013, 1.7
+    M = mass_matrix(t, L, rho_A, rho_I=rho_I, rho_I_y=rho_I_y)
+    assert np.array_equal(M, M.T) and np.linalg.eigvalsh(M).min() > 0
+    for direction in np.eye(3):
+        v = element([(direction, np.zeros(3), np.zeros(3), np.zeros(3))] * 2)
+        assert v @ M @ v == pytest.approx(rho_A * L, rel=1e-13)
+    e = straight(t, L)
+
+    def spin(omega):  # the rigid velocity omega x r of every position and omega x a of every gradient
+        return np.concatenate([np.cross(omega, x) for x in e.reshape(8, 3)])
+
+    # about the axis: only the directors move, T = rho (I_y + I_z) L w^2 / 2
+    v = spin(np.array([w, 0.0, 0.0]))
+    assert 0.5 * v @ M @ v == pytest.approx(0.5 * (rho_I + rho_I_y) * L * w**2, rel=1e-13)
+    # about z through the end: the body's inertia about z, rho A L^3 / 3 + rho I_z L
+    v = spin(np.array([0.0, 0.0, w]))
+    assert 0.5 * v @ M @ v == pytest.approx(0.5 * (rho_A * L**3 / 3 + rho_I * L) * w**2, rel=1e-13)
+    v = spin(np.array([0.0, w, 0.0]))
+    assert 0.5 * v @ M @ v == pytest.approx(0.5 * (rho_A * L**3 / 3 + rho_I_y * L) * w**2, rel=1e-13)
+
+
+# ---------------------------------------------------------------------------- cantilevers
+
+STEEL = Material(2.0e11, 7800.0, 0.3)
+STEEL_ED = dict(E=STEEL.E, density=STEEL.density)
+
+
+def member_properties(section):
+    m = Member("m", (0, 0, 0), (1, 0, 0), section, STEEL, 1, "frame")
+    return {p: getattr(m, p) for p in t.properties}
+
+
+def cantilever(n, length, section, rule="lobatto", points=None, clamp="directions"):
+    """Reference coordinates q0 (12 (n + 1)), the map P from free coordinates u (q = q0 + P u) and
+    the assembler u -> (P^T f, P^T K P) of n elements along x clamped at x = 0: its position fixed
+    and its gradients either fixed ("full") or kept in direction with free lengths ("directions",
+    ancf's clamp: NodeType.clamp_map)."""
+    props = {k: np.full(n, v) for k, v in member_properties(section).items()}
+    p = t.parameters(np.full(n, length / n), props, rule)
+    if points is not None:
+        table = strain_table(Integration("custom", integration(rule).rules | points))
+        p = p._replace(**dict(zip(("table_B", "table_power", "table_constant", "table_term", "table_weight"), table)))
+    q0 = np.concatenate([np.concatenate([[length * i / n, 0, 0], np.eye(3).ravel()]) for i in range(n + 1)])
+    lengths = t.node_type.clamp_map(np.eye(3).ravel()) if clamp == "directions" else np.zeros((9, 0))
+    P = np.zeros((q0.size, lengths.shape[1] + 12 * n))
+    P[3:12, : lengths.shape[1]] = lengths
+    P[12:, lengths.shape[1] :] = np.eye(12 * n)
+
+    def assemble(u):
+        q = q0 + P @ u
+        E = np.stack([q[12 * i : 12 * i + 24] for i in range(n)])
+        F, packed = np.empty_like(E), np.empty((n, t.packed))
+        element_forces(p, np.zeros(t.batch_rows * CHUNK), np.zeros((t.packed, CHUNK)), E, 0 * E, True, False, F, packed)
+        f, K = np.zeros_like(q), np.zeros((q.size, q.size))
+        for i in range(n):
+            f[12 * i : 12 * i + 24] += F[i]
+            K[12 * i : 12 * i + 24, 12 * i : 12 * i + 24] += t.unpack(packed[i])
+        return P.T @ f, P.T @ K @ P
+
+    return q0, P, assemble
+
+
+def tip_deflection_linear(n, length, section, load, rule="lobatto", points=None):
+    """The tip node's displacement (12) under `load` on its coordinates, linearized at the reference."""
+    q0, P, assemble = cantilever(n, length, section, rule, points)
+    _, K = assemble(np.zeros(P.shape[1]))
+    return (P @ np.linalg.solve(K, P.T @ np.concatenate([np.zeros(q0.size - 12), load])))[-12:]
+
+
+def square(slender, length=1.0):
+    return Section.rectangle(length / slender, length / slender)
+
+
+@pytest.mark.parametrize("slender", [10, 100, 1000])
+@pytest.mark.parametrize("plane", ["y", "z"])
+def test_shear_at_the_nodes_bends_one_element_as_euler_bernoulli_and_gauss_shear_converges(slender, plane):
+    """The default shear rule samples at the element's ends, where the nodal directors follow the
+    slope freely: one element carries the tip force's linear moment exactly (Euler-Bernoulli, for
+    every slenderness: no shear locking). Sampled at Gauss points the shear constraint makes v'
+    linear in the clamped element: constant curvature there, 3/4 of the deflection with one
+    element, converging under refinement. This measure has no shear flexibility: its bending reads
+    the centre line, so the directors take up the shear at no cost and a stocky member deflects by
+    PL^3/(3EI) without Timoshenko's PL/(kGA)."""
+    section = square(slender)
+    props = member_properties(section)
+    EI = props["EI"] if plane == "y" else props["EI_y"]
+    P = 1e-3 * EI
+    load = np.zeros(12)
+    load[1 if plane == "y" else 2] = P
+    theory = P / (3 * EI)
+    component = 1 if plane == "y" else 2
+    for n in (1, 2, 4):
+        assert tip_deflection_linear(n, 1.0, section, load)[component] / theory == pytest.approx(1.0, abs=1e-9)
+    ratios = [
+        tip_deflection_linear(n, 1.0, section, load, points={"shear": integration("gauss").rule("shear")})[component]
+        / theory
+        for n in (1, 2, 4, 8, 16)
+    ]
+    assert ratios[0] == pytest.approx(0.75, abs=0.02)
+    assert all(a < b for a, b in zip(ratios, ratios[1:])) and abs(ratios[-1] - 1.0) < 1e-3
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_a_tip_torque_twists_a_cantilever_by_tl_over_gj(rule):
+    """The torque T about the axis as the virtual work T e_x . dphi with dphi = 1/2 sum_k a_k x da_k
+    over the section frame: forces T/2 e_z on r_y and -T/2 e_y on r_z (linear), and in Newton
+    iterations the fixed-axis torque's generalized force at the current frame."""
+    section = Section.rectangle(0.02, 0.01)
+    GJ = member_properties(section)["GJ"]
+    length = 1.0
+    for n in (1, 4):
+        torque = 1e-4 * GJ / length
+        load = np.zeros(12)
+        load[8], load[10] = 0.5 * torque, -0.5 * torque  # r_y gets T/2 e_z, r_z gets -T/2 e_y
+        u = tip_deflection_linear(n, length, section, load, rule)
+        twist = u[8]  # r_y's z component: the angle, linearized
+        assert twist == pytest.approx(torque * length / GJ, rel=1e-9)
+        assert u[10] == pytest.approx(-twist, rel=1e-9)  # r_z turns alike
+        assert np.abs(u[:6]).max() < 1e-9 * twist  # the axis does not move
+
+
+def skew(v):
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def solve_tip_moment(n, section, moment, rule="lobatto", steps=8, length=1.0, clamp="directions"):
+    """Equilibrium q of the cantilever (n elements along x) under a tip moment of fixed axis, by
+    Newton in NumPy with load steps. The moment acts on the tip's section frame through the virtual
+    work M . dphi, dphi = 1/2 sum_k a_k x da_k (a_k = r_x, r_y, r_z): a force 1/2 M x a_k on each
+    gradient, whose derivative 1/2 [M]_x moves to the left of Newton's equation."""
+    q0, P, assemble = cantilever(n, length, section, rule, clamp=clamp)
+    u = np.zeros(P.shape[1])
+    for step in range(1, steps + 1):
+        M = np.asarray(moment, dtype=float) * step / steps
+        for _ in range(40):
+            f, K = assemble(u)
+            tip = (q0 + P @ u)[-9:].reshape(3, 3)  # the tip's gradients: the last 9 of q and of u
+            load = np.zeros_like(f)
+            load[-9:] = np.concatenate([0.5 * np.cross(M, a) for a in tip])
+            K[-9:, -9:] -= np.kron(np.eye(3), 0.5 * skew(M))
+            du = np.linalg.solve(K, load - f)
+            u += du
+            if np.abs(du).max() < 1e-12 * length:
+                break
+        else:
+            raise AssertionError("Newton did not converge")
+    return q0 + P @ u
+
+
+def test_a_large_tip_torque_turns_the_section_as_derived_and_converges_to_tl_over_gj():
+    """Geometrically nonlinear: a torque T of fixed axis along the straight axis, TL/GJ = 1 rad. The
+    element's twist energy GJ sin^2(phi) / (2 L_e) (test_a_uniform_twist...) puts each of the n
+    elements at sin(2 phi) = 2 T L_e / GJ: the tip turns by n asin(2 T L_e / GJ) / 2, which tends to
+    TL/GJ as the mesh refines (n = 1 and 2 have no equilibrium: T > GJ / (2 L_e))."""
+    section = Section.rectangle(0.02, 0.01)
+    GJ = member_properties(section)["GJ"]
+    errors = []
+    for n in (4, 8, 16):
+        q = solve_tip_moment(n, section, (GJ * 1.0, 0.0, 0.0))
+        d2 = q[-6:-3]
+        angle = math.atan2(d2[2], d2[1])
+        assert angle == pytest.approx(n * math.asin(2.0 / n) / 2, rel=1e-4)
+        errors.append(abs(angle - 1.0))
+        assert np.abs(q[-12:-9] - (1.0, 0.0, 0.0)).max() < 1e-6  # the tip stays on the axis
+    assert errors[-1] < 3e-3 and all(b < a / 3.5 for a, b in zip(errors, errors[1:]))
+
+
+@pytest.mark.parametrize("plane", ["y", "z"])
+def test_a_tip_moment_bends_a_cantilever_into_the_arc_of_curvature_m_over_ei(plane):
+    """The relaxed bending patch: a tip moment about z (EI) or y (EI_y) bends the member into a
+    circular arc of curvature M/EI turning by 2 rad; tip position and strain energy M^2 L / (2 EI)
+    converge (measured: tip errors 9.6e-2, 2.0e-2, 4.9e-3, 1.4e-3 of L with 4 to 32 elements, the
+    energy 17 %, 3.4 %, 0.9 %, 0.4 % high)."""
+    section = Section.rectangle(0.02, 0.01)
+    props = member_properties(section)
+    EI = props["EI"] if plane == "z" else props["EI_y"]
+    kappa = 2.0
+    axis = np.eye(3)[2] if plane == "z" else -np.eye(3)[1]  # both turn the axis towards +y or +z
+    side = 1 if plane == "z" else 2
+    errors, energy_errors = [], []
+    for n in (4, 8, 16, 32):
+        q = solve_tip_moment(n, section, EI * kappa * axis)
+        expected = np.zeros(3)
+        expected[0], expected[side] = math.sin(kappa) / kappa, (1 - math.cos(kappa)) / kappa
+        errors.append(np.abs(q[-12:-9] - expected).max())
+        U = strain_energy(np.stack([q[12 * i : 12 * i + 24] for i in range(n)]), np.full(n, 1.0 / n), **props)
+        energy_errors.append(abs(U / (0.5 * EI * kappa**2) - 1.0))
+    assert errors[-1] < 2e-3 and energy_errors[-1] < 5e-3
+    assert all(b < a / 3.5 for a, b in zip(errors[:3], errors[1:3]))  # second order to 16 elements,
+    assert all(b < a / 2 for a, b in zip(errors[2:], errors[3:]))  # slower from 16 to 32 (measured)
+    assert all(b < a / 2 for a, b in zip(energy_errors, energy_errors[1:]))
+
+
+# ---------------------------------------------------------------------------- through ancf.Structure
+
+
+def frame_structure(elements, force, length=1.0, width=0.01, height=0.02):
+    s = ancf.Structure(dimension=3)
+    s.add_member(
+        "m", (0, 0, 0), (length, 0, 0), elements=elements, width=width, height=height, kind="frame", **STEEL_ED
+    )
+    s.add_support((0, 0, 0), "clamped")
+    s.add_point_load((length, 0, 0), force)
+    return s
+
+
+@pytest.mark.parametrize("plane", ["y", "z"])
+def test_a_frame_member_in_a_structure_bends_as_euler_bernoulli_under_a_tip_force(plane):
+    """ancf.Structure builds a member of kind 'frame' with the element; its clamp keeps each
+    gradient's direction (lengths free). A small tip force in y (about z, EI) or z (about y, EI_y)."""
+    width, height = 0.01, 0.02
+    EI = 2e11 * (width * height**3 / 12 if plane == "y" else height * width**3 / 12)
+    P = 1e-4 * EI
+    force = (0.0, P, 0.0) if plane == "y" else (0.0, 0.0, P)
+    for n, rule in ((1, "lobatto"), (4, "lobatto"), (2, "gauss"), (8, "gauss")):
+        system = ancf.System(frame_structure(n, force), integration=rule)
+        q = ancf.solve_static(system, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+        tip = ancf.point_position(system, q, (1.0, 0.0, 0.0))
+        deflection = tip[1 if plane == "y" else 2]
+        expected = P / (3 * EI)
+        tolerance = 1e-6 if rule == "lobatto" else 1.0 / (3 * n * n)  # gauss: constant curvature, 1 - 1/(4n^2)
+        assert deflection / expected == pytest.approx(1.0, abs=tolerance)
+        assert abs(tip[2 if plane == "y" else 1]) < 1e-9 * abs(deflection)
+
+
+def elastica_tip(load, length=1.0, steps=4000):
+    """Tip (x, y) of the inextensible Euler-Bernoulli cantilever along x under a tip force in y of
+    load = P L^2 / EI: x' = cos t, y' = sin t, t' = m, m' = -load cos t (m the moment over EI, s in
+    units of L), t(0) = 0 and m(1) = 0 by shooting on m(0) (RK4, secant)."""
+
+    def shoot(m0):
+        z, h = np.array([0.0, 0.0, 0.0, m0]), 1.0 / steps
+
+        def rate(z):
+            return np.array([math.cos(z[2]), math.sin(z[2]), z[3], -load * math.cos(z[2])])
+
+        for _ in range(steps):
+            k1 = rate(z)
+            k2 = rate(z + h / 2 * k1)
+            k3 = rate(z + h / 2 * k2)
+            k4 = rate(z + h * k3)
+            z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return z
+
+    a, b = load, 0.5 * load
+    for _ in range(50):
+        fa, fb = shoot(a)[3], shoot(b)[3]
+        if abs(fb) < 1e-13:
+            break
+        a, b = b, b - fb * (b - a) / (fb - fa)
+    return length * shoot(b)[:2]
+
+
+def test_a_frame_member_bends_into_the_elastica_under_a_large_tip_force():
+    """Large deflection in the x-y plane through ancf.Structure, tip force 3 EI / L^2: the tip
+    converges to the elastica's (solved here). The measure reads the bending as r0''.d2 with the
+    linearly interpolated d2, shorter than 1 inside an element that turns, so the element is softer
+    than the cable at a coarse mesh (measured: 8 elements 4e-3 of L off, the cable 4e-5)."""
+    width, height = 0.01, 0.02
+    EI = 2e11 * width * height**3 / 12
+    expected = elastica_tip(3.0)
+    errors = []
+    for n in (4, 8, 16):
+        s = ancf.Structure(dimension=3)
+        s.add_member("m", (0, 0, 0), (1, 0, 0), elements=n, width=width, height=height, kind="frame", **STEEL_ED)
+        s.add_support((0, 0, 0), "clamped")
+        s.add_point_load((1, 0, 0), (0.0, 3.0 * EI, 0.0))
+        system = ancf.System(s)
+        tip = ancf.point_position(system, ancf.solve_static(system, load_steps=10).q, (1.0, 0.0, 0.0))
+        assert abs(tip[2]) < 1e-12
+        errors.append(np.abs(tip[:2] - expected).max())
+    assert errors[-1] < 1.5e-3 and all(b < a / 3.5 for a, b in zip(errors, errors[1:]))
