@@ -484,3 +484,40 @@ def test_a_frame_member_bends_into_the_elastica_under_a_large_tip_force():
         assert abs(tip[2]) < 1e-12
         errors.append(np.abs(tip[:2] - expected).max())
     assert errors[-1] < 1.5e-3 and all(b < a / 3.5 for a, b in zip(errors, errors[1:]))
+
+
+def test_a_frame_cantilevers_frequencies_are_those_of_bending_both_ways_torsion_and_stretch():
+    """Through ancf.Structure and linear_modes: a clamped member of 16 elements, section 20 x 10 mm.
+    Bending about z (EI) and y (EI_y) at the Euler-Bernoulli frequencies (beta L = 1.8751, 4.6941;
+    rotary inertia makes them a little lower), the first torsion mode at sqrt(GJ / (rho I_p)) / (4 L),
+    which reads the mass of the directors (rho I_z for r_y, rho I_y for r_z), the first axial one
+    at sqrt(E / rho) / (4 L)."""
+    section, length = Section.rectangle(0.02, 0.01), 1.0
+    s = ancf.Structure(dimension=3)
+    m = s.add_member("m", (0, 0, 0), (length, 0, 0), section, STEEL, elements=16, kind="frame")
+    s.add_support((0, 0, 0), "clamped")
+    frequency = ancf.linear_modes(ancf.System(s), 14).frequency
+    bending = np.array([1.875104069, 4.694091133]) ** 2 / (2 * math.pi * length**2)
+    expected = np.concatenate([bending * math.sqrt(m.EI / m.rho_A), bending * math.sqrt(m.EI_y / m.rho_A)])
+    torsion = math.sqrt(m.GJ / (m.rho_I + m.rho_I_y)) / (4 * length)
+    axial = math.sqrt(STEEL.E / STEEL.density) / (4 * length)
+    for f, tolerance in [(f, 1e-3) for f in expected] + [(torsion, 1e-3), (axial, 1e-5)]:
+        assert np.abs(frequency / f - 1.0).min() < tolerance, f
+
+
+@pytest.mark.filterwarnings("ignore::ancf.errors.ObjectivityWarning")
+def test_a_corner_of_frame_members_joined_by_method_t_turns_rigidly_without_strain():
+    """Three frame members at a corner, joined by method T (the joint's gradient matrix J, member i's
+    J Q^i): a rigid rotation J -> R J carries every member's gradients along, so no strain energy
+    arises for any axis and angle (round-off against the energy of a unit bending rotation)."""
+    kw = dict(width=0.02, height=0.01, elements=4, kind="frame", **STEEL_ED)
+    s = ancf.Structure(dimension=3, joint_method="transformation")
+    s.add_member("a", (0, 0, 0), (1, 0, 0), **kw)
+    s.add_member("b", (1, 0, 0), (1, 1, 0), **kw)
+    s.add_member("c", (1, 0, 0), (1, 0, 1), **kw)
+    system = ancf.System(s)
+    scale = s.members[0].EI / 0.25
+    for axis in ((1, 0, 0), (0, 1, 0), (0, 0, 1), (1, -2, 0.5)):
+        for degrees in (30, 90, 180):
+            q = ancf.rigid_rotation(system, rotation_about(axis, math.radians(degrees)))
+            assert system.energies(q, np.zeros(system.n))[1] < 1e-20 * scale
