@@ -384,7 +384,9 @@ def test_a_tip_moment_bends_a_cantilever_into_the_arc_of_curvature_m_over_ei(pla
     """The relaxed bending patch: a tip moment about z (EI) or y (EI_y) bends the member into a
     circular arc of curvature M/EI turning by 2 rad; tip position and strain energy M^2 L / (2 EI)
     converge (measured: tip errors 9.6e-2, 2.0e-2, 4.9e-3, 1.4e-3 of L with 4 to 32 elements, the
-    energy 17 %, 3.4 %, 0.9 %, 0.4 % high)."""
+    energy 17 %, 3.4 %, 0.9 %, 0.4 % high). The energy's convergence slows because this test's moment
+    also acts on the tip's r_x, which the nodal shear (stiffness GA L_e / 2) ties to the directors:
+    that shear energy grows as n (1.1e-4, 2.1e-4, 4.2e-4, 8.3e-4 of the total with 8 to 64 elements)."""
     section = Section.rectangle(0.02, 0.01)
     props = member_properties(section)
     EI = props["EI"] if plane == "z" else props["EI_y"]
