@@ -9,12 +9,13 @@ POINT_GRADIENTS_3D). Over an element of length L, in xi = x / L in [0, 1]:
 - the centre line ``r0(xi)`` is cubic Hermite in ``(r_A, r_xA, r_B, r_xB)`` (ancf.elements.hermite,
   as the cable), so ``r0' = dr0/dx`` is ``r_x`` at the nodes;
 - the directors ``d2(xi) = (1 - xi) r_yA + xi r_yB`` and ``d3(xi) = (1 - xi) r_zA + xi r_zB`` are
-  linear between the nodes (the interpolation of Chrono's ChElementBeamANCF_3243); a point of the
-  section at (y, z) is at ``r0 + y d2 + z d3``.
+  linear between the nodes; a point of the section at (y, z) is at ``r0 + y d2 + z d3`` (the shape
+  functions of Chrono's ChElementBeamANCF_3243, src/chrono/fea/ChElementBeamANCF_3243.cpp, whose
+  strains are those of the continuum instead).
 
-Strains at a point (structural mechanics, after Gerstmayr, Matikainen & Mikkola 2008), all zero in a
-straight reference with an orthonormal frame and each a quadratic form of e, ``s = sum_k alpha_k
-(U_k e).(V_k e) - c`` with U_k, V_k linear maps of e:
+Strains at a point, of the centre line and the section's directors (a structural-mechanics
+measure), all zero in a straight reference with an orthonormal frame and each a quadratic form of
+e, ``s = sum_k alpha_k (U_k e).(V_k e) - c`` with U_k, V_k linear maps of e:
 
 - axial ``eps = (r0'.r0' - 1)/2`` (stiffness EA);
 - shear ``gamma_y = r0'.d2`` (GA_y) and ``gamma_z = r0'.d3`` (GA_z);
@@ -25,9 +26,10 @@ straight reference with an orthonormal frame and each a quadratic form of e, ``s
   ``gamma_yz = d2.d3`` (EA/2: the elastic stiffness of a material with Poisson's ratio 0, G = E/2,
   decoupled from the axial strain, so there is no Poisson locking).
 
-Strain energy ``U = 1/2 int sum_t k_t s_t^2 dx`` over the undeformed length, each term with its own
-Gauss rule (`integration`). With ``s = 1/2 e^T B e - c`` (B = sum_k alpha_k (U_k^T V_k + V_k^T U_k),
-constant for a point), ``ds/de = B e`` and ``d2s/de2 = B``, so one kernel loop over a table of
+Strain energy ``U = 1/2 int sum_t k_t s_t^2 dx`` over the undeformed length, each group of terms with
+its own quadrature rule (`integration`, which says what each choice was measured to do). With
+``s = 1/2 e^T B e - c`` (B = sum_k alpha_k (U_k^T V_k + V_k^T U_k), constant for a point),
+``ds/de = B e`` and ``d2s/de2 = B``, so one kernel loop over a table of
 (term, point) rows gives the energy ``k s^2 / 2``, its gradient ``k s B e`` and its exact Hessian
 ``k (B e (B e)^T + s B)``; a rigid motion leaves every s at zero (dot products of turned vectors).
 
@@ -37,6 +39,12 @@ Mass: constant and consistent, from the kinetic energy of the section field,
 (rho_I_y), for a section whose centroid is on the axis and whose y, z are principal (the mixed
 term ``int y z dA d2_t.d3_t`` is zero). A rigid spin at rate w about the axis has
 ``T = rho (I_y + I_z) L w^2 / 2``.
+
+What the measure does not have: shear flexibility (bending reads the centre line r0'', so the
+directors take up any shear at no cost and members bend as Euler-Bernoulli beams), and exact
+finite rotations within an element (linear directors turning by phi over an element are shorter
+inside it: the twist is sin(phi) / L_e, the bending r0''.d2 a little low), so that a mesh should
+turn each element by well under 45 degrees.
 """
 
 from dataclasses import dataclass
