@@ -523,3 +523,28 @@ def test_a_corner_of_frame_members_joined_by_method_t_turns_rigidly_without_stra
         for degrees in (30, 90, 180):
             q = ancf.rigid_rotation(system, rotation_about(axis, math.radians(degrees)))
             assert system.energies(q, np.zeros(system.n))[1] < 1e-20 * scale
+
+
+@pytest.mark.filterwarnings("ignore::ancf.errors.ObjectivityWarning")
+@pytest.mark.parametrize("segments", [16, 32])
+def test_the_45_degree_bend_reaches_the_published_tip_displacement(segments):
+    """Bathe & Bolourchi's 45 degree bend (Int. J. Numer. Meth. Eng. 14, 1979; also Simo & Vu-Quoc
+    1986): an arc of radius 100 in the x-y plane, clamped at the origin, unit square section,
+    E = 1e7, nu = 0, J = 1/6, shear factor 5/6, a tip force of 600 in +z. Here the arc is a chain of
+    straight frame members of one element each joined by method T. Published tip displacements
+    differ by about 1 % between authors; a converged finite element reference is about
+    (-23.65, -13.72, 53.58) (the project's physics brief for 3D): within 0.5 % of its length here."""
+    R = 100.0
+    section = Section(1.0, 1 / 12, 1 / 12, 1 / 6, 5 / 6, 5 / 6)
+    material = Material(1e7, 1.0, 0.0)
+    s = ancf.Structure(dimension=3, joint_method="transformation")
+    points = [(R * math.sin(a), R - R * math.cos(a), 0.0) for a in np.linspace(0, math.pi / 4, segments + 1)]
+    for i in range(segments):
+        s.add_member(f"m{i}", points[i], points[i + 1], section, material, elements=1, kind="frame")
+    s.add_support(points[0], "clamped")
+    s.add_point_load(points[-1], (0, 0, 600.0))
+    system = ancf.System(s)
+    q = ancf.solve_static(system, load_steps=20).q
+    displacement = ancf.point_position(system, q, points[-1]) - np.array(points[-1])
+    reference = np.array([-23.65, -13.72, 53.58])
+    assert np.linalg.norm(displacement - reference) < 5e-3 * np.linalg.norm(reference)
