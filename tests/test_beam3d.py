@@ -407,6 +407,23 @@ def test_a_tip_moment_bends_a_cantilever_into_the_arc_of_curvature_m_over_ei(pla
     assert all(b < a / 2 for a, b in zip(energy_errors, energy_errors[1:]))
 
 
+def test_a_tip_moment_of_2_pi_ei_over_l_rolls_the_cantilever_up_into_a_circle():
+    """Ibrahimbegovic's roll-up (Comput. Methods Appl. Mech. Eng. 149, 1997): M = 2 pi EI / L closes
+    one circle, the tip back at the clamp with its slope along +x. Measured: the tip 5.6e-2, 1.4e-2
+    of L from the clamp with 16 and 32 elements, its slope turned 0.38 and 0.09 rad too far (the
+    element's bending is a little soft where each element turns by 2 pi / n)."""
+    section = Section.rectangle(0.02, 0.01)
+    EI = member_properties(section)["EI"]
+    gaps, overturn = [], []
+    for n in (16, 32):
+        q = solve_tip_moment(n, section, (0.0, 0.0, 2 * math.pi * EI), steps=40)
+        gaps.append(np.linalg.norm(q[-12:-9]))
+        overturn.append(abs(math.atan2(q[-8], q[-9])))
+        assert abs(q[-10]) < 1e-9 and abs(q[-7]) < 1e-9  # in the x-y plane
+    assert gaps[1] < gaps[0] / 3.5 and gaps[1] < 0.015
+    assert overturn[1] < overturn[0] / 3.5 and overturn[1] < 0.1
+
+
 # ---------------------------------------------------------------------------- through ancf.Structure
 
 
