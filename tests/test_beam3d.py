@@ -15,6 +15,7 @@ from element_kernels import energies, forces, mass_matrix, properties, scales, s
 
 import ancf
 from ancf.assembly import element_forces
+from ancf.constraints.gradient_frames import GradientFrames
 from ancf.elements.base import CHUNK
 from ancf.elements.beam3d import BEAM3D, Integration, integration, strain_table
 from ancf.geometry import rotation_about
@@ -287,31 +288,34 @@ def square(slender, length=1.0):
 
 @pytest.mark.parametrize("slender", [10, 100, 1000])
 @pytest.mark.parametrize("plane", ["y", "z"])
-def test_shear_at_the_nodes_bends_one_element_as_euler_bernoulli_and_gauss_shear_converges(slender, plane):
-    """The default shear rule samples at the element's ends, where the nodal directors follow the
-    slope freely: one element carries the tip force's linear moment exactly (Euler-Bernoulli, for
-    every slenderness: no shear locking). Sampled at Gauss points the shear constraint makes v'
-    linear in the clamped element: constant curvature there, 3/4 of the deflection with one
-    element, converging under refinement. This measure has no shear flexibility: its bending reads
-    the centre line, so the directors take up the shear at no cost and a stocky member deflects by
-    PL^3/(3EI) without Timoshenko's PL/(kGA)."""
+def test_a_cantilever_converges_at_second_order_without_shear_locking(slender, plane):
+    """The default rule (shear, bending and the section's terms at the element's ends): a tip force's
+    deflection exceeds Euler-Bernoulli's by 1/(12 n^2) for n elements, plus a shear part that does
+    not grow with the slenderness L/h (no shear locking): the bending measure is the rotation rate
+    of the section frame, (r0''.d2 - d2'.r0') / 2, half centre line and half directors, so the
+    directors' shear costs GA and the converged member is a quarter of Timoshenko's P L / (k G A)
+    softer than Euler-Bernoulli (measured). Sampled at Gauss points, the shear constraint stiffens
+    one element to 3/4 of the deflection, converging under refinement."""
     section = square(slender)
     props = member_properties(section)
     EI = props["EI"] if plane == "y" else props["EI_y"]
+    GA = props["GA_y"] if plane == "y" else props["GA_z"]
     P = 1e-3 * EI
     load = np.zeros(12)
     load[1 if plane == "y" else 2] = P
     theory = P / (3 * EI)
     component = 1 if plane == "y" else 2
-    for n in (1, 2, 4):
-        assert tip_deflection_linear(n, 1.0, section, load)[component] / theory == pytest.approx(1.0, abs=1e-9)
+    shear = 0.25 * P / GA / theory  # the converged shear part, measured
+    for n in (1, 2, 4, 8):
+        excess = tip_deflection_linear(n, 1.0, section, load)[component] / theory - 1.0
+        assert excess == pytest.approx(1.0 / (12 * n * n) + shear, rel=0.05, abs=2e-3 / slender), (n, excess)
     ratios = [
         tip_deflection_linear(n, 1.0, section, load, points={"shear": integration("gauss").rule("shear")})[component]
         / theory
         for n in (1, 2, 4, 8, 16)
     ]
     assert ratios[0] == pytest.approx(0.75, abs=0.02)
-    assert all(a < b for a, b in zip(ratios, ratios[1:])) and abs(ratios[-1] - 1.0) < 1e-3
+    assert all(a < b for a, b in zip(ratios, ratios[1:])) and abs(ratios[-1] - 1.0 - shear) < 2e-3
 
 
 @pytest.mark.parametrize("rule", RULES)
@@ -438,7 +442,7 @@ def frame_structure(elements, force, length=1.0, width=0.01, height=0.02):
 
 
 @pytest.mark.parametrize("plane", ["y", "z"])
-def test_a_frame_member_in_a_structure_bends_as_euler_bernoulli_under_a_tip_force(plane):
+def test_a_frame_member_in_a_structure_bends_as_its_element_converges_under_a_tip_force(plane):
     """ancf.Structure builds a member of kind 'frame' with the element; its clamp keeps each
     gradient's direction (lengths free). A small tip force in y (about z, EI) or z (about y, EI_y)."""
     width, height = 0.01, 0.02
@@ -451,8 +455,10 @@ def test_a_frame_member_in_a_structure_bends_as_euler_bernoulli_under_a_tip_forc
         tip = ancf.point_position(system, q, (1.0, 0.0, 0.0))
         deflection = tip[1 if plane == "y" else 2]
         expected = P / (3 * EI)
-        tolerance = 1e-6 if rule == "lobatto" else 1.0 / (3 * n * n)  # gauss: constant curvature, 1 - 1/(4n^2)
-        assert deflection / expected == pytest.approx(1.0, abs=tolerance)
+        # lobatto: 1/(12 n^2) more than Euler-Bernoulli, and the shear part (below 1e-4 at L/h = 50);
+        # gauss: the shear constraint at Gauss points stiffens it by about 1/(4 n^2)
+        excess = 1.0 / (12 * n * n) if rule == "lobatto" else -1.0 / (4 * n * n)
+        assert deflection / expected - 1.0 == pytest.approx(excess, abs=1e-4 if rule == "lobatto" else 2e-3)
         assert abs(tip[2 if plane == "y" else 1]) < 1e-9 * abs(deflection)
 
 
@@ -486,14 +492,14 @@ def elastica_tip(load, length=1.0, steps=4000):
 
 def test_a_frame_member_bends_into_the_elastica_under_a_large_tip_force():
     """Large deflection in the x-y plane through ancf.Structure, tip force 3 EI / L^2: the tip
-    converges to the elastica's (solved here). The measure reads the bending as r0''.d2 with the
-    linearly interpolated d2, shorter than 1 inside an element that turns, so the element is softer
-    than the cable at a coarse mesh (measured: 8 elements 4e-3 of L off, the cable 4e-5)."""
+    converges to the elastica's (solved here), at second order until the member's own shear part
+    (L/h = 50) shows: the element is softer than the cable at a coarse mesh (measured: 8 elements
+    2.8e-3 of L off, the cable 4e-5)."""
     width, height = 0.01, 0.02
     EI = 2e11 * width * height**3 / 12
     expected = elastica_tip(3.0)
     errors = []
-    for n in (4, 8, 16):
+    for n in (4, 8, 16, 32):
         s = ancf.Structure(dimension=3)
         s.add_member("m", (0, 0, 0), (1, 0, 0), elements=n, width=width, height=height, kind="frame", **STEEL_ED)
         s.add_support((0, 0, 0), "clamped")
@@ -502,25 +508,26 @@ def test_a_frame_member_bends_into_the_elastica_under_a_large_tip_force():
         tip = ancf.point_position(system, ancf.solve_static(system, load_steps=10).q, (1.0, 0.0, 0.0))
         assert abs(tip[2]) < 1e-12
         errors.append(np.abs(tip[:2] - expected).max())
-    assert errors[-1] < 1.5e-3 and all(b < a / 3.5 for a, b in zip(errors, errors[1:]))
+    assert errors[-1] < 5e-4 and errors[1] < errors[0] / 3.5 and all(b < a / 2 for a, b in zip(errors, errors[1:]))
 
 
 def test_a_frame_cantilevers_frequencies_are_those_of_bending_both_ways_torsion_and_stretch():
-    """Through ancf.Structure and linear_modes: a clamped member of 16 elements, section 20 x 10 mm.
+    """Through ancf.Structure and linear_modes: a clamped member of 32 elements, section 20 x 10 mm.
     Bending about z (EI) and y (EI_y) at the Euler-Bernoulli frequencies (beta L = 1.8751, 4.6941;
-    rotary inertia makes them a little lower), the first torsion mode at sqrt(GJ / (rho I_p)) / (4 L),
+    rotary inertia and the element's shear part make them a little lower: the second mode about y,
+    L/h = 100, by 1.4e-3), the first torsion mode at sqrt(GJ / (rho I_p)) / (4 L),
     which reads the mass of the directors (rho I_z for r_y, rho I_y for r_z), the first axial one
     at sqrt(E / rho) / (4 L)."""
     section, length = Section.rectangle(0.02, 0.01), 1.0
     s = ancf.Structure(dimension=3)
-    m = s.add_member("m", (0, 0, 0), (length, 0, 0), section, STEEL, elements=16, kind="frame")
+    m = s.add_member("m", (0, 0, 0), (length, 0, 0), section, STEEL, elements=32, kind="frame")
     s.add_support((0, 0, 0), "clamped")
     frequency = ancf.linear_modes(ancf.System(s), 14).frequency
     bending = np.array([1.875104069, 4.694091133]) ** 2 / (2 * math.pi * length**2)
     expected = np.concatenate([bending * math.sqrt(m.EI / m.rho_A), bending * math.sqrt(m.EI_y / m.rho_A)])
     torsion = math.sqrt(m.GJ / (m.rho_I + m.rho_I_y)) / (4 * length)
     axial = math.sqrt(STEEL.E / STEEL.density) / (4 * length)
-    for f, tolerance in [(f, 1e-3) for f in expected] + [(torsion, 1e-3), (axial, 1e-5)]:
+    for f, tolerance in [(f, 2e-3) for f in expected] + [(torsion, 1e-3), (axial, 1e-5)]:
         assert np.abs(frequency / f - 1.0).min() < tolerance, f
 
 
@@ -565,3 +572,95 @@ def test_the_45_degree_bend_reaches_the_published_tip_displacement(segments):
     displacement = ancf.point_position(system, q, points[-1]) - np.array(points[-1])
     reference = np.array([-23.65, -13.72, 53.58])
     assert np.linalg.norm(displacement - reference) < 5e-3 * np.linalg.norm(reference)
+
+
+# ------------------------------------------------------------- rigid joints between frame members
+
+
+def l_of_frames(method, elements, load=1.0, a=1.0, b=0.8, h=0.02):
+    """Member 'a' along x, clamped at the origin, and 'b' along y from its end, rigidly joined; a
+    force out of their plane at b's tip: b bends, and its root moment twists a (torsion, GJ)."""
+    s = ancf.Structure(dimension=3, joint_method=method)
+    for name, start, end in (("a", (0, 0, 0), (a, 0, 0)), ("b", (a, 0, 0), (a, b, 0))):
+        s.add_member(name, start, end, width=h, height=h, elements=elements, kind="frame", **STEEL_ED)
+    s.add_support((0, 0, 0), "clamped")
+    s.add_point_load((a, b, 0), (0, 0, load))
+    return s
+
+
+def linear_tip(structure, point):
+    """The displacement of `point` by the linearized equations at the reference: [K C^T; C 0]."""
+    system = ancf.System(structure)
+    K, C = system.tangent_and_jacobian(system.q0, np.zeros(system.m))
+    A = np.block([[K.toarray(), C.toarray().T], [C.toarray(), np.zeros((system.m, system.m))]])
+    u = np.linalg.solve(A, np.concatenate([system.loads.forces.forces[0], np.zeros(system.m)]))[: system.n]
+    return ancf.point_position(system, system.q0 + u, point) - ancf.point_position(system, system.q0, point)
+
+
+def test_an_l_of_frame_members_loaded_out_of_its_plane_meets_linear_frame_theory_by_both_methods():
+    """Tip deflection P a^3/(3 EI_a) + P b^3/(3 EI_b) + P b^2 a/(GJ_a) (the corner turns b with a's
+    twist), approached at second order by method T (the joint's gradient matrix shared through
+    constant rotations) and by method C (three rotation rows): measured 7.1e-3, 4.7e-4 and 5.9e-5
+    of it with 2, 8 and 32 elements per member."""
+    s = l_of_frames("transformation", 1)
+    a, b = s.members
+    theory = 1.0 / (3 * a.EI_y) + 0.8**3 / (3 * b.EI_y) + 0.8**2 / a.GJ
+    errors = {}
+    for method in ("transformation", "constraint"):
+        errors[method] = [linear_tip(l_of_frames(method, n), (1.0, 0.8, 0.0))[2] / theory - 1 for n in (2, 8, 32)]
+    # the methods differ by the section's stretch at the joint (shared by T, free by C): 5e-6 of it
+    np.testing.assert_allclose(errors["constraint"], errors["transformation"], atol=1e-5)
+    e = errors["transformation"]
+    assert e[0] > e[1] * 12 and e[1] > e[2] * 6 and 0 < e[2] < 1e-4, e  # then the members' shear part shows
+
+
+def corner_of_frames(method):
+    s = ancf.Structure(dimension=3, joint_method=method)
+    kw = dict(width=0.02, height=0.01, elements=3, kind="frame", **STEEL_ED)
+    s.add_member("a", (0, 0, 0), (1, 0, 0), **kw)
+    s.add_member("b", (1, 0, 0), (1, 1, 0), **kw)
+    s.add_member("c", (1, 0, 0), (1, 0, 1), **kw)
+    return s
+
+
+@pytest.mark.parametrize("axis", [(1, 0, 0), (0, 1, 0), (0, 0, 1), (1, -2, 0.5)])
+def test_method_c_between_frame_members_is_objective_and_regular_under_rotation(axis):
+    """Three frame members at a corner, method C: two blocks of three rows; any rigid rotation
+    leaves no strain energy, holds the rows, and keeps the Jacobian's full rank."""
+    system = ancf.System(corner_of_frames("constraint"))
+    assert system.m == 6
+    scale = system.structure.members[0].EI / (1 / 3)
+    for degrees in (0, 30, 90, 180):
+        q = ancf.rigid_rotation(system, rotation_about(axis, math.radians(degrees)))
+        assert system.energies(q, np.zeros(system.n))[1] < 1e-20 * scale
+        assert system.constraint_violation(q) < 1e-14
+        _, C = system.tangent_and_jacobian(q, np.zeros(system.m))
+        assert np.linalg.matrix_rank(C.toarray(), tol=1e-9) == 6
+
+
+def test_method_c_rows_between_frames_have_their_exact_jacobian_and_hessian():
+    """At a deformed state: C_q against central differences of C, and lam C_qq (the tangent with
+    multipliers less the one without) against differences of C_q^T lam."""
+    system = ancf.System(corner_of_frames("constraint"))
+    rng = np.random.default_rng(3)
+    q = system.q0 + 0.05 * rng.standard_normal(system.n)
+    lam = rng.standard_normal(system.m)
+    K0, C = system.tangent_and_jacobian(q, np.zeros(system.m))
+    K1, _ = system.tangent_and_jacobian(q, lam)
+    h = 1e-6
+    columns = rng.choice(system.n, 12, replace=False)
+    for j in columns:
+        dq = np.zeros(system.n)
+        dq[j] = h
+        Cp, Cm = (system.constraint_kind(GradientFrames).values(q + s * dq) for s in (1, -1))
+        np.testing.assert_allclose((Cp - Cm) / (2 * h), C.toarray()[:, j], rtol=1e-7, atol=1e-9)
+        _, Jp = system.tangent_and_jacobian(q + dq, np.zeros(system.m))
+        _, Jm = system.tangent_and_jacobian(q - dq, np.zeros(system.m))
+        np.testing.assert_allclose((Jp - Jm).T @ lam / (2 * h), (K1 - K0).toarray()[:, j], rtol=1e-6, atol=1e-8)
+
+
+def test_a_moment_on_a_frame_node_is_refused_with_a_clear_error():
+    s = l_of_frames("transformation", 2)
+    s.add_moment((1.0, 0.8, 0.0), (1.0, 0.0, 0.0))
+    with pytest.raises(ancf.ModelError, match=r"moment at \(1.0, 0.8, 0.0\): a concentrated moment on a node of "):
+        ancf.System(s)

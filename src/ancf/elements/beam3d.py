@@ -20,8 +20,14 @@ e, ``s = sum_k alpha_k (U_k e).(V_k e) - c`` with U_k, V_k linear maps of e:
 - axial ``eps = (r0'.r0' - 1)/2`` (stiffness EA);
 - shear ``gamma_y = r0'.d2`` (GA_y) and ``gamma_z = r0'.d3`` (GA_z);
 - twist ``kappa_1 = (d2'.d3 - d3'.d2)/2`` (GJ);
-- bending ``kappa_2 = -r0''.d3`` about the section's y axis (EI_y) and ``kappa_3 = r0''.d2`` about z
-  (EI_z, the member's EI);
+- bending, the rotation rates of the section frame (d1 = r0', d2, d3) about the section's axes, as
+  the twist is: ``kappa_2 = (d3'.r0' - r0''.d3)/2`` about y (EI_y) and
+  ``kappa_3 = (r0''.d2 - d2'.r0')/2`` about z (EI_z, the member's EI). Half of each reads the centre
+  line and half the directors, so an end moment acts on the whole section frame: where a rigid
+  joint makes one member's r_x another's director (a corner where bending becomes torsion), the
+  moment turns that member's section instead of shearing it (with r0''.d2 alone it sheared the
+  section against its own terms only, which weigh L_e / 2 at a node: a corner grew softer as the
+  mesh was refined, measured 7.6e-5 of an L-frame's deflection at 8 elements, 3.0e-4 at 32);
 - the section's own deformation ``eps_yy = (d2.d2 - 1)/2``, ``eps_zz = (d3.d3 - 1)/2`` (each EA) and
   ``gamma_yz = d2.d3`` (EA/2: the elastic stiffness of a material with Poisson's ratio 0, G = E/2,
   decoupled from the axial strain, so there is no Poisson locking).
@@ -40,11 +46,11 @@ Mass: constant and consistent, from the kinetic energy of the section field,
 term ``int y z dA d2_t.d3_t`` is zero). A rigid spin at rate w about the axis has
 ``T = rho (I_y + I_z) L w^2 / 2``.
 
-What the measure does not have: shear flexibility (bending reads the centre line r0'', so the
-directors take up any shear at no cost and members bend as Euler-Bernoulli beams), and exact
-finite rotations within an element (linear directors turning by phi over an element are shorter
-inside it: the twist is sin(phi) / L_e, the bending r0''.d2 a little low), so that a mesh should
-turn each element by well under 45 degrees.
+What the measure does not have: Timoshenko's shear flexibility (a converged member is a quarter of
+Timoshenko's P L / (k G A) softer than Euler-Bernoulli, measured, because the bending reads half
+the centre line), and exact finite rotations within an element (linear directors turning by phi
+over an element are shorter inside it: the twist is sin(phi) / L_e, the bending a little low), so
+that a mesh should turn each element by well under 45 degrees.
 """
 
 from dataclasses import dataclass
@@ -106,8 +112,8 @@ TERMS = (
     StrainTerm("shear y", "GA_y", 1.0, ((1.0, "r0'", "d2"),), 0.0, "shear"),
     StrainTerm("shear z", "GA_z", 1.0, ((1.0, "r0'", "d3"),), 0.0, "shear"),
     StrainTerm("twist", "GJ", 1.0, ((0.5, "d2'", "d3"), (-0.5, "d3'", "d2")), 0.0, "twist"),
-    StrainTerm("bending y", "EI_y", 1.0, ((-1.0, "r0''", "d3"),), 0.0, "bending"),
-    StrainTerm("bending z", "EI", 1.0, ((1.0, "r0''", "d2"),), 0.0, "bending"),
+    StrainTerm("bending y", "EI_y", 1.0, ((0.5, "d3'", "r0'"), (-0.5, "r0''", "d3")), 0.0, "bending"),
+    StrainTerm("bending z", "EI", 1.0, ((0.5, "r0''", "d2"), (-0.5, "d2'", "r0'")), 0.0, "bending"),
     StrainTerm("section yy", "EA", 1.0, ((0.5, "d2", "d2"),), 0.5, "section"),
     StrainTerm("section zz", "EA", 1.0, ((0.5, "d3", "d3"),), 0.5, "section"),
     StrainTerm("section yz", "EA", 0.5, ((1.0, "d2", "d3"),), 0.0, "section"),
@@ -145,18 +151,15 @@ def integration(name: str) -> Integration:
     """The named integration variant: the rule of each group of terms. The names are the
     structure's integration option (ancf.System), shared with the cables.
 
-    ``"lobatto"`` (the default): the shear and the section's own terms at the element's ends
-    (2-point Lobatto), the axial term at 3 Lobatto points (as the cable's default), bending and twist
+    ``"lobatto"`` (the default): the shear, bending and the section's own terms at the element's
+    ends (2-point Lobatto), the axial term at 3 Lobatto points (as the cable's default), the twist
     at 2 Gauss points. Measured in tests/test_beam3d.py:
 
-    - shear: bending reads the centre line (r0''), not the directors, so a director enters only the
-      shear and the section terms. Sampled at the nodes, where the nodal r_y, r_z are free to follow
-      r_x, the shear constraint of a slender member costs the cubic centre line nothing: one element
-      carries a tip force's linear moment exactly, at every slenderness (no shear locking). At Gauss
-      points inside the element it makes v' linear in the clamped element, which then bends at
-      constant curvature (3/4 of the tip deflection with one element, converging as 1 - 1/(4 n^2)).
-      Either way the measure has no shear flexibility (the directors take up the shear at no cost):
-      a stocky member deflects as Euler-Bernoulli, without Timoshenko's P L / (k G A).
+    - shear and bending: sampled at the nodes, the shear constraint of a slender member does not
+      lock: a cantilever's tip deflection exceeds Euler-Bernoulli's by 1/(12 n^2) with n elements
+      at every slenderness, plus its converged shear part. At Gauss points the shear constraint
+      stiffens one element to 3/4 of the deflection, converging as 1 - 1/(4 n^2). Bending at Gauss
+      points leaves the tip force's deflection 1.75 times too large on one element.
     - section: linearly interpolated unit directors that turn by phi over an element are shorter
       inside it, eps_yy = -xi (1 - xi)(1 - cos phi). Sampled at Gauss points that strain is penalized
       with EA, which dwarfs GJ and EI: a cantilever twisted or bent by 1 rad over 4 elements locks
@@ -170,7 +173,7 @@ def integration(name: str) -> Integration:
     shear 4, twist 2, bending 3, section 3 Gauss points); it locks as said above.
     """
     if name == "lobatto":
-        rules = {"axial": lobatto3(), "shear": NODES, "twist": gauss(2), "bending": gauss(2), "section": NODES}
+        rules = {"axial": lobatto3(), "shear": NODES, "twist": gauss(2), "bending": NODES, "section": NODES}
     elif name == "gauss":
         rules = {"axial": gauss(5), "shear": gauss(4), "twist": gauss(2), "bending": gauss(3), "section": gauss(3)}
     else:

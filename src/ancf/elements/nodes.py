@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ancf import geometry
+from ancf.constraints.gradient_frames import GradientFrames
 from ancf.constraints.slope_angle import SlopeAngle
 from ancf.constraints.slope_directions import SlopeDirections
 from ancf.loads.moments import PlanarMoments
@@ -171,7 +172,10 @@ POINT_SLOPE_3D = NodeType(
 """A point in space with its slope r' = dr/ds: a node of the gradient-deficient beam in space (the cable)."""
 
 POINT_GRADIENTS_3D = NodeType(
-    "point and gradients (in space)", 3, (Block("r", 3, "position"), Block("r_xyz", 9, "gradients", vectors=3))
+    "point and gradients (in space)",
+    3,
+    (Block("r", 3, "position"), Block("r_xyz", 9, "gradients", vectors=3)),
+    rigid_joint=GradientFrames,
 )
 """A point in space with the gradient matrix [r_x r_y r_z] of the position field, one block of three
 vectors: a node of a fully parameterized beam, whose section turns and deforms with the node."""
