@@ -21,15 +21,27 @@ KINDS = {"constant": CONSTANT, "step": STEP, "ramp": RAMP, "harmonic": HARMONIC,
 KINDS["spin_up"] = SPIN_UP
 
 
-def finite_number(value, what: str) -> float:
-    """value as a float, or a ModelError saying that `what` must be a finite number."""
+LONGEST = 1e9  # s, about 32 years: a time or duration beyond it describes no analysis
+LARGEST = 1e15  # a value, amplitude or rate beyond it (in SI units) describes no structure's motion
+
+
+def finite_number(value, what: str, bound: float = LARGEST) -> float:
+    """value as a float, or a ModelError saying that `what` must be a finite number of magnitude at
+    most `bound` (beyond it the function's arithmetic overflows or underflows in the solver)."""
     try:
         value = float(value)
     except (TypeError, ValueError):
         raise ModelError(f"{what} must be a number, got {value!r}") from None
     if not math.isfinite(value):
         raise ModelError(f"{what} must be finite, got {value!r}")
+    if abs(value) > bound:
+        raise ModelError(f"{what} = {value:g} is beyond {bound:g} in magnitude, the range of real analyses")
     return value
+
+
+def finite_time(value, what: str) -> float:
+    """finite_number for a time or duration [s] (at most LONGEST), or a frequency [Hz] (1 / LONGEST)."""
+    return finite_number(value, what, LONGEST)
 
 
 @dataclass(frozen=True)
@@ -48,12 +60,12 @@ class TimeFunction:
     @classmethod
     def step(cls, at: float, value: float = 1.0) -> "TimeFunction":
         """0 before t = at, `value` from then on."""
-        return cls("step", (finite_number(at, "step time"), finite_number(value, "step value")))
+        return cls("step", (finite_time(at, "step time"), finite_number(value, "step value")))
 
     @classmethod
     def ramp(cls, start: float, end: float, value: float = 1.0) -> "TimeFunction":
         """0 until `start`, linear to `value` at `end`, then constant."""
-        start, end = finite_number(start, "ramp start"), finite_number(end, "ramp end")
+        start, end = finite_time(start, "ramp start"), finite_time(end, "ramp end")
         if not end > start:
             raise ModelError(f"a ramp must end after it starts, got start {start} and end {end}")
         return cls("ramp", (start, end, finite_number(value, "ramp value")))
@@ -61,7 +73,7 @@ class TimeFunction:
     @classmethod
     def harmonic(cls, frequency: float, amplitude: float = 1.0, phase: float = 0.0) -> "TimeFunction":
         """amplitude sin(2 pi frequency t + phase), frequency in Hz, phase in rad."""
-        f = finite_number(frequency, "harmonic frequency")
+        f = finite_time(frequency, "harmonic frequency")
         if f <= 0.0:
             raise ModelError(f"a harmonic frequency must be positive, got {f}")
         amplitude, phase = finite_number(amplitude, "harmonic amplitude"), finite_number(phase, "harmonic phase")
@@ -79,6 +91,10 @@ class TimeFunction:
             raise ModelError(f"a table needs as many times as values, at least 2, got {len(t)} and {len(v)}")
         if not all(math.isfinite(x) for x in t + v):
             raise ModelError("a table's times and values must be finite")
+        for i, x in enumerate(t):
+            finite_time(x, f"a table's times[{i}]")
+        for i, x in enumerate(v):
+            finite_number(x, f"a table's values[{i}]")
         bad = [i for i in range(1, len(t)) if not t[i] > t[i - 1]]
         if bad:
             i = bad[0]
@@ -96,7 +112,7 @@ class TimeFunction:
     def spin_up(cls, omega: float, duration: float) -> "TimeFunction":
         """An angle whose rate rises smoothly from 0 to omega over `duration`, then stays:
         (omega/T)[t^2/2 + (T/2pi)^2 (cos(2pi t/T) - 1)] for t < T, then omega (t - T/2)."""
-        T = finite_number(duration, "spin-up duration")
+        T = finite_time(duration, "spin-up duration")
         if T <= 0.0:
             raise ModelError(f"a spin-up duration must be positive, got {T}")
         return cls("spin_up", (finite_number(omega, "spin-up rate omega"), T))

@@ -405,7 +405,24 @@ def _add_loads(structure: Structure, loads: _Table) -> None:
         member = t.get("member", _string)
         if member is not None:
             _wrapped(t, "member", structure.member, member)
+        _check_moment(t, structure, moment)
         _wrapped(t, None, structure.add_moment, point, moment, _time_function(t, "amplitude"), member)
+
+
+ROLLS = 1e6  # a moment of ROLLS times 2 pi EI / L rolls a member up into a million circles
+
+
+def _check_moment(t: _Table, structure: Structure, moment) -> None:
+    """Refuse a moment beyond ROLLS times the largest 2 pi EI / L of the beams: the moment that rolls
+    a cantilever up into one full circle."""
+    scale = max((2 * math.pi * m.EI / m.length for m in structure.members if m.EI), default=0.0)
+    size = math.hypot(*np.atleast_1d(moment))
+    if scale and size > ROLLS * scale:
+        raise t.error(
+            "moment",
+            f"|M| = {size:g} N m is {size / scale:.3g} times the largest 2 pi EI / L of the members ({scale:.4g} N m, "
+            "the moment that rolls a cantilever up into a circle): no structure's load",
+        )
 
 
 def _add_drive(structure: Structure, t: _Table) -> None:
@@ -637,6 +654,23 @@ def _check_turns_something(t: _Table, system: System, angular_velocity, moving: 
         )
 
 
+def _check_speed(t: _Table, system: System, velocity, angular_velocity, about) -> None:
+    """Refuse an initial motion that moves a node faster than the fastest wave speed sqrt(E / rho) of
+    the members: its strains would be of order one, beyond any structure's."""
+    positions = system.mesh.node_position - np.asarray(about, dtype=float)
+    spin = np.broadcast_to(np.ravel(angular_velocity), (3,) if system.structure.dimension == 3 else (1,))
+    reach = np.linalg.norm(positions, axis=1).max()
+    speed = math.hypot(*velocity) + math.hypot(*spin) * reach
+    wave = max(math.sqrt(m.material.E / m.material.density) for m in system.structure.members)
+    if speed > wave:
+        key = "velocity" if math.hypot(*velocity) * 2 > speed else "angular_velocity"
+        raise t.error(
+            key,
+            f"the initial motion moves nodes at up to {speed:.3g} m/s, faster than the members' wave speed "
+            f"sqrt(E / density) = {wave:.4g} m/s: their strains would be of order one",
+        )
+
+
 def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | ModalAnalysis:
     kind = t.get("type", _one_of("static", "dynamic", "modal"), "static")
     if kind == "static":
@@ -682,6 +716,7 @@ def _analysis(t: _Table, system: System) -> StaticAnalysis | DynamicAnalysis | M
     zero = (0.0,) * d
     velocity, about = t.get("velocity", _vector(d), zero), t.get("about", _vector(d), zero)
     angular_velocity = t.get("angular_velocity", _finite if d == 2 else _vector(d), 0.0 if d == 2 else zero)
+    _check_speed(t, system, velocity, angular_velocity, about)
     moving = np.zeros(system.n)
     try:  # the supports may forbid the motion: say so now, not after the static start
         if velocity != zero or np.any(angular_velocity):
