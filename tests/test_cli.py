@@ -757,3 +757,18 @@ def test_warnings_are_told_on_stderr_and_kept_in_the_summary(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert any("'rod' and 'tie' cross at (0.5, 0)" in line for line in without_compiling(proc.stderr)), proc.stderr
     assert "GeometryWarning" not in proc.stderr
+
+
+def test_the_summary_line_names_the_files_written_and_no_others(tmp_path):
+    """A model without joints (the L-frame's column alone) writes no joints.pvd, and ancf run says so."""
+    text = L_FRAME.read_text()
+    second = text.index("[[members]]", text.index("[[members]]") + 1)
+    column = text[:second] + text[text.index("[[supports]]") :].replace("point = [0.6, 0.8]", "point = [0.0, 0.8]")
+    model = tmp_path / "column.toml"
+    model.write_text(column)
+    out = tmp_path / "out"
+    proc = ancf_cli("run", model, "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    line = next(s for s in proc.stdout.splitlines() if s.startswith("wrote "))
+    assert line == f"wrote {out}/: results.h5, shape.pvd, summary.json (1 output instants)"
+    assert sorted(p.name for p in out.iterdir() if p.is_file()) == ["results.h5", "shape.pvd", "summary.json"]

@@ -366,7 +366,8 @@ def _print_summary(model, results, out: Path) -> None:
             "  the joint strain is the force-balance one (from the joint's equilibrium, right for every\n"
             "  method); the kinematic one is the element's own strain at its end, shown for comparison"
         )
-    files = "results.h5, summary.json, shape.pvd, joints.pvd" + (", modes.pvd" if results.modes is not None else "")
+    manifest = json.loads((out / SUMMARY).read_text(encoding="utf-8"))["files"]  # what was written
+    files = ", ".join(f for f in manifest if "/" not in f)
     print(f"wrote {out}/: {files} ({len(results.t)} output instants)")
 
 
