@@ -8,6 +8,7 @@ yet) against beam theory.
 """
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -20,6 +21,7 @@ from ancf.elements.base import CHUNK
 from ancf.elements.beam3d import BEAM3D, Integration, integration, strain_table
 from ancf.geometry import rotation_about
 from ancf.model import Material, Member, Section
+from ancf.studies.benchmarks import folded_beam, stepped_beam
 
 t = BEAM3D
 L = 0.3
@@ -664,3 +666,40 @@ def test_a_moment_on_a_frame_node_is_refused_with_a_clear_error():
     s.add_moment((1.0, 0.8, 0.0), (1.0, 0.0, 0.0))
     with pytest.raises(ancf.ModelError, match=r"moment at \(1.0, 0.8, 0.0\): a concentrated moment on a node of "):
         ancf.System(s)
+
+
+# ------------------------------------------------------------- the reference study with frames
+
+
+def study_joint_strains(build, method, kind, t):
+    """(kinematic, force-balance) strains of both joint sides at t, 8 elements per member."""
+    planar = build(method, 8)
+    structure = planar.in_space()
+    if kind == "frame":
+        structure.members = [replace(m, kind="frame") for m in structure.members]
+    system = ancf.System(structure)
+    tr = ancf.solve_dynamic(system, t, 0.01, newton=ancf.Newton(rtol=1e-10, xtol=1e-12), output_times=[t])
+    return np.array([(d.strain, d.force_strain) for d in ancf.joint_sides(system, tr.q[-1], tr.a[-1], t)])
+
+
+@pytest.mark.filterwarnings("ignore::ancf.errors.ObjectivityWarning")
+def test_the_study_with_frames_method_t_forces_the_stepped_beams_strains_equal_and_misreads_the_folded_ones():
+    """The study's open question for fully parameterized elements (benchmarks/study_frames.py has the
+    table). Method T shares the joint's gradient matrix: at the stepped beam's collinear joint both
+    members' r_x is one vector, so their kinematic axial strains are forced equal, as with cables;
+    at the folded beam's right angle one member's r_x is the other's director, so each member's
+    kinematic strain is the other's section stretch, far from its axial strain. The force-balance
+    strains are right with either method and either element (the stepped beam's second member
+    carries twice the first's strain, the area ratio); method C's kinematic ones are near them."""
+    stepped = study_joint_strains(lambda m, n: stepped_beam(m, 0.004, n), "transformation", "frame", 0.6)
+    assert stepped[0, 0] == pytest.approx(stepped[1, 0], rel=1e-12)
+    assert stepped[1, 1] / stepped[0, 1] == pytest.approx(2.0, rel=1e-3)
+    cable = study_joint_strains(lambda m, n: stepped_beam(m, 0.004, n), "constraint", "cable", 0.6)
+    np.testing.assert_allclose(stepped[:, 1], cable[:, 1], rtol=1e-3)
+    folded_t = study_joint_strains(folded_beam, "transformation", "frame", 0.1)
+    folded_c = study_joint_strains(folded_beam, "constraint", "frame", 0.1)
+    cable = study_joint_strains(folded_beam, "constraint", "cable", 0.1)
+    assert abs(folded_t[0, 0]) < 0.2 * folded_t[0, 1] and abs(folded_t[1, 0]) < 0.05 * folded_t[1, 1]
+    np.testing.assert_allclose(folded_c[:, 0], folded_c[:, 1], rtol=0.06)  # measured 1.6 and 4.7 %
+    np.testing.assert_allclose(folded_t[:, 1], cable[:, 1], rtol=0.01)
+    np.testing.assert_allclose(folded_c[:, 1], cable[:, 1], rtol=0.01)
