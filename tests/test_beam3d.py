@@ -661,13 +661,6 @@ def test_method_c_rows_between_frames_have_their_exact_jacobian_and_hessian():
         np.testing.assert_allclose((Jp - Jm).T @ lam / (2 * h), (K1 - K0).toarray()[:, j], rtol=1e-6, atol=1e-8)
 
 
-def test_a_moment_on_a_frame_node_is_refused_with_a_clear_error():
-    s = l_of_frames("transformation", 2)
-    s.add_moment((1.0, 0.8, 0.0), (1.0, 0.0, 0.0))
-    with pytest.raises(ancf.ModelError, match=r"moment at \(1.0, 0.8, 0.0\): a concentrated moment on a node of "):
-        ancf.System(s)
-
-
 # ------------------------------------------------------------- the reference study with frames
 
 
@@ -703,3 +696,44 @@ def test_the_study_with_frames_method_t_forces_the_stepped_beams_strains_equal_a
     np.testing.assert_allclose(folded_c[:, 0], folded_c[:, 1], rtol=0.06)  # measured 1.6 and 4.7 %
     np.testing.assert_allclose(folded_t[:, 1], cable[:, 1], rtol=0.01)
     np.testing.assert_allclose(folded_c[:, 1], cable[:, 1], rtol=0.01)
+
+
+# ---------------------------------------------------------------- moments on frame nodes
+
+
+def cantilever_under_a_moment(elements, moment, width=0.02, height=0.01):
+    s = ancf.Structure(dimension=3)
+    s.add_member("a", (0, 0, 0), (1, 0, 0), width=width, height=height, elements=elements, kind="frame", **STEEL_ED)
+    s.add_support((0, 0, 0), "clamped")
+    s.add_moment((1, 0, 0), moment)
+    return s
+
+
+@pytest.mark.parametrize("elements", [4, 16])
+def test_a_tip_moment_through_the_api_twists_and_bends_a_frame_cantilever_as_beam_theory(elements):
+    """A moment on the tip node's section frame (loads/gradient_moments.py): 1 N m about the axis
+    twists the tip by L/GJ, about z and y turns its axis by L/EI_z and L/EI_y (a uniform moment:
+    exact for the element but for the geometric nonlinearity of these small turns, 1e-6)."""
+    for moment, stiffness, turn in (
+        ((1.0, 0.0, 0.0), "GJ", lambda g: g[8]),  # r_y's z component: the twist
+        ((0.0, 0.0, 1.0), "EI", lambda g: g[4]),  # r_x's y component
+        ((0.0, 1.0, 0.0), "EI_y", lambda g: -g[5]),  # r_x's z component, negative about +y
+    ):
+        s = cantilever_under_a_moment(elements, moment)
+        system = ancf.System(s)
+        q = ancf.solve_static(system, load_steps=1, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+        tip = ancf.member_nodes(system, q, "a")[-1]
+        assert turn(tip) * getattr(s.members[0], stiffness) == pytest.approx(1.0, abs=5e-6)
+
+
+def test_a_tip_moment_of_2_pi_ei_over_l_rolls_a_frame_cantilever_into_a_circle_through_the_api():
+    """The roll-up: the tip comes back to the clamp as the mesh is refined, at second order
+    (measured 2.8e-2 of L with 16 elements, 7.8e-3 with 32)."""
+    gaps = []
+    for elements in (16, 32):
+        s = cantilever_under_a_moment(elements, (0.0, 0.0, 1.0))
+        s.moments[0] = replace(s.moments[0], moment=(0.0, 0.0, 2 * math.pi * s.members[0].EI))
+        system = ancf.System(s)
+        q = ancf.solve_static(system, load_steps=20).q
+        gaps.append(np.linalg.norm(ancf.point_position(system, q, (1.0, 0.0, 0.0))))
+    assert gaps[0] < 0.03 and gaps[1] < 0.01 and gaps[0] > 3 * gaps[1], gaps

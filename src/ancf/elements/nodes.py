@@ -22,6 +22,7 @@ from ancf import geometry
 from ancf.constraints.gradient_frames import GradientFrames
 from ancf.constraints.slope_angle import SlopeAngle
 from ancf.constraints.slope_directions import SlopeDirections
+from ancf.loads.gradient_moments import GradientMoments
 from ancf.loads.moments import PlanarMoments
 from ancf.loads.space_moments import SpaceMoments
 
@@ -176,6 +177,7 @@ POINT_GRADIENTS_3D = NodeType(
     3,
     (Block("r", 3, "position"), Block("r_xyz", 9, "gradients", vectors=3)),
     rigid_joint=GradientFrames,
+    moments=GradientMoments,
 )
 """A point in space with the gradient matrix [r_x r_y r_z] of the position field, one block of three
 vectors: a node of a fully parameterized beam, whose section turns and deforms with the node."""

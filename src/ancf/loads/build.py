@@ -90,8 +90,6 @@ def _moment(system, load, function: int) -> tuple[type, MomentRow]:
         names = sorted({members[mesh.node_member[i]].name for i in nodes})
         raise ModelError(f"{where}: the members {names} meet in a hinge there: name the one it acts on (member = ...)")
     node_type = cmap.node_type[nodes[0]]
-    if node_type.moments is None:
-        raise ModelError(f"{where}: a concentrated moment on a node of {node_type.name} is not offered yet")
     if node_type.dimension == 3 and node_type.orientation.vectors == 1:
         _tell_axial_part(load, cmap.values(system.q0, [blocks[0]])[0, :3], where)
     return node_type.moments, MomentRow(load.moment, function, blocks[0])
