@@ -737,3 +737,14 @@ def test_a_tip_moment_of_2_pi_ei_over_l_rolls_a_frame_cantilever_into_a_circle_t
         q = ancf.solve_static(system, load_steps=20).q
         gaps.append(np.linalg.norm(ancf.point_position(system, q, (1.0, 0.0, 0.0))))
     assert gaps[0] < 0.03 and gaps[1] < 0.01 and gaps[0] > 3 * gaps[1], gaps
+
+
+def test_a_frames_section_moments_are_the_torque_and_both_bending_moments_in_its_axes():
+    """Under a tip moment (uniform along the member), post.member_values and the joint sides give the
+    torque and both bending moments (GJ, EI_y, EI_z times the section's rotation rates) in the
+    section's axes: the applied moment's components, all along the member."""
+    for moment in ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)):
+        system = ancf.System(cantilever_under_a_moment(8, moment))
+        q = ancf.solve_static(system, load_steps=1, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+        values = ancf.member_values(system, q, "a", np.linspace(0.05, 0.95, 7))
+        np.testing.assert_allclose(values.moment, np.broadcast_to(moment, values.moment.shape), atol=1e-6)  # 6e-8

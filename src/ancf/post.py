@@ -22,9 +22,11 @@ from ancf.system import System
 @dataclass(frozen=True)
 class SectionValues:
     """Values at points s of a member (arrays (p,), or (k, p) for k states): Green-Lagrange strain,
-    curvature, axial force EA eps, moment EI kappa, position and unit tangent (..., p, d). In the
-    plane the curvature and moment are signed numbers; in space they are vectors (..., p, 3), along
-    the axis of bending."""
+    curvature, axial force EA eps, moment (the element type's section_moment), position and unit
+    tangent (..., p, d). In the plane the curvature and moment are signed numbers; in space, for a
+    cable, vectors (..., p, 3) along the axis of bending (EI kappa); for a frame, the section's
+    rotation rates (twist, bending about y, about z) and the torque and both bending moments
+    (GJ, EI_y, EI_z times them) in the section's axes."""
 
     s: np.ndarray
     strain: np.ndarray
@@ -109,8 +111,10 @@ def member_values(system: System, q: np.ndarray, member: str, s) -> SectionValue
     s = np.atleast_1d(np.asarray(s, dtype=float))
     els, xi = mesh.member_elements_at(mi, s)
     e = system.element_values(q, int(mesh.element_group[els[0]]), mesh.element_in_group[els])  # (..., p, c)
-    v = m.element_type.section_values(e, mesh.element_length[els], xi)
-    return SectionValues(s, v.strain, v.curvature, m.EA * v.strain, m.EI * v.curvature, v.position, v.tangent)
+    t = m.element_type
+    v = t.section_values(e, mesh.element_length[els], xi)
+    moment = t.section_moment(v.curvature, {p: np.full(s.size, float(getattr(m, p))) for p in t.properties})
+    return SectionValues(s, v.strain, v.curvature, m.EA * v.strain, moment, v.position, v.tangent)
 
 
 def along_member(system: System, q: np.ndarray, member: str, points_per_element: int = 8) -> SectionValues:
@@ -199,11 +203,9 @@ def joint_side_table(system: System, q: np.ndarray, a: np.ndarray | None = None,
             m = members[c]
             values["force_axial"][:, i] = N
             values["force_strain"][:, i] = N / m.EA
-        strain, curvature = v.strain, v.curvature
-        EI = np.array([m.EI for m in members])
-        values["strain"][:, mine] = strain
-        values["curvature"][:, mine] = curvature
-        values["moment"][:, mine] = (EI[:, None] if bending else EI) * curvature
+        values["strain"][:, mine] = v.strain
+        values["curvature"][:, mine] = v.curvature
+        values["moment"][:, mine] = t.section_moment(v.curvature, properties)
     joints = system.cmap.joints
     return JointSideTable(
         joint=np.array([j for j, _ in ends], dtype=np.int64),

@@ -217,6 +217,11 @@ def sample_points(integration_name: str = "") -> np.ndarray:
     return np.array([0.0, 1.0])
 
 
+def section_moment(curvature, properties) -> np.ndarray:
+    """No moment: a bar has no bending stiffness (its curvature is zero)."""
+    return np.zeros_like(curvature)
+
+
 _DIMENSION = {BarParameters: 2, SpaceBarParameters: 3}
 
 
@@ -233,6 +238,7 @@ def _declaration(name: str, node_type, cls) -> ElementType:
         load_vectors=load_vectors,
         section_values=section_values,
         sample_points=sample_points,
+        section_moment=section_moment,
     )
 
 

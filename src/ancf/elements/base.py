@@ -43,6 +43,7 @@ class ElementType:
     load_vectors: Callable  # (parameters, force per length (elements, dimension)) -> (elements, c)
     section_values: Callable  # (e (..., p, c), lengths (p,), xi (p,)) -> SectionSample of arrays (..., p)
     sample_points: Callable  # (integration) -> xi in [0, 1] where the axial strain is meaningful
+    section_moment: Callable  # (curvature of a SectionSample, {property: (p,)}) -> the moment, as the curvature
 
     @property
     def dimension(self) -> int:

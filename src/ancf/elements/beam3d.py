@@ -420,9 +420,9 @@ def load_vectors(parameters: Beam3DParameters, force_per_length) -> np.ndarray:
 
 
 def section_values(e, L, xi) -> SectionSample:
-    """Axial strain, curvature vector (kappa_1, kappa_2, kappa_3) (..., p, 3) (twist, bending about
-    y, bending about z), position and unit axis tangent at xi (p,) of elements of lengths L (p,)
-    with coordinates e (..., p, 24)."""
+    """Axial strain, the section frame's rotation rates (kappa_1, kappa_2, kappa_3) (..., p, 3) in its
+    own axes (twist, bending about y, bending about z: the element's measures), position and unit
+    axis tangent at xi (p,) of elements of lengths L (p,) with coordinates e (..., p, 24)."""
     e = np.asarray(e, dtype=float)
     xi, L = np.asarray(xi, dtype=float), np.asarray(L, dtype=float)
     slots = e.reshape(e.shape[:-1] + (SLOTS, 3))
@@ -439,8 +439,16 @@ def section_values(e, L, xi) -> SectionSample:
         return np.einsum("...c,...c->...", u, v)
 
     n = dot(a, a)
-    curvature = np.stack([0.5 * (dot(d2x, d3) - dot(d3x, d2)), -dot(b, d3), dot(b, d2)], axis=-1)
+    twist = 0.5 * (dot(d2x, d3) - dot(d3x, d2))
+    curvature = np.stack([twist, 0.5 * (dot(d3x, a) - dot(b, d3)), 0.5 * (dot(b, d2) - dot(d2x, a))], axis=-1)
     return SectionSample(strain=0.5 * (n - 1.0), curvature=curvature, position=r, tangent=a / np.sqrt(n)[..., None])
+
+
+def section_moment(curvature, properties) -> np.ndarray:
+    """The torque and both bending moments (GJ kappa_1, EI_y kappa_2, EI_z kappa_3) (..., p, 3) in the
+    section's axes, at points of rates kappa (..., p, 3), the stiffnesses (p,) of each point."""
+    stiffness = np.stack([properties["GJ"], properties["EI_y"], properties["EI"]], axis=-1)
+    return stiffness * curvature
 
 
 def sample_points(integration_name: str) -> np.ndarray:
@@ -461,6 +469,7 @@ BEAM3D = ElementType(
     load_vectors=load_vectors,
     section_values=section_values,
     sample_points=sample_points,
+    section_moment=section_moment,
 )
 assert BEAM3D.coordinates == C24 and BEAM3D.packed == PACKED
 

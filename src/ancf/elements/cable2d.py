@@ -357,6 +357,11 @@ def section_values(e, L, xi) -> SectionSample:
     )
 
 
+def section_moment(curvature, properties) -> np.ndarray:
+    """The bending moment EI kappa at points of curvature kappa (..., p), EI (p,) of each point."""
+    return properties["EI"] * curvature
+
+
 def sample_points(integration_name: str) -> np.ndarray:
     """Points of an element (xi in [0, 1]) where its axial strain is the one the axial rule sees:
     the element ends and the axial rule's points."""
@@ -375,6 +380,7 @@ CABLE2D = ElementType(
     load_vectors=load_vectors,
     section_values=section_values,
     sample_points=sample_points,
+    section_moment=section_moment,
 )
 _COORDINATES = CABLE2D.coordinates  # a compile-time constant of the kernels
 

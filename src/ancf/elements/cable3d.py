@@ -322,6 +322,11 @@ def section_values(e, L, xi) -> SectionSample:
     )
 
 
+def section_moment(curvature, properties) -> np.ndarray:
+    """The moment vector EI kappa at points of curvature vector kappa (..., p, 3), EI (p,) of each point."""
+    return properties["EI"][:, None] * curvature
+
+
 CABLE3D = ElementType(
     name="cable3d",
     node_type=POINT_SLOPE_3D,
@@ -334,6 +339,7 @@ CABLE3D = ElementType(
     load_vectors=load_vectors,
     section_values=section_values,
     sample_points=sample_points,
+    section_moment=section_moment,
 )
 
 _COORDINATES = CABLE3D.coordinates  # a compile-time constant of the kernels
