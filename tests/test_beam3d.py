@@ -20,6 +20,7 @@ from ancf.constraints.gradient_frames import GradientFrames
 from ancf.elements.base import CHUNK
 from ancf.elements.beam3d import BEAM3D, Integration, integration, strain_table
 from ancf.geometry import rotation_about
+from ancf.io import read_model
 from ancf.model import Material, Member, Section
 from ancf.studies.benchmarks import folded_beam, stepped_beam
 
@@ -748,3 +749,66 @@ def test_a_frames_section_moments_are_the_torque_and_both_bending_moments_in_its
         q = ancf.solve_static(system, load_steps=1, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
         values = ancf.member_values(system, q, "a", np.linspace(0.05, 0.95, 7))
         np.testing.assert_allclose(values.moment, np.broadcast_to(moment, values.moment.shape), atol=1e-6)  # 6e-8
+
+
+def test_section_y_turns_a_frames_section_so_its_stiff_and_weak_axes_swap():
+    """A section 20 mm wide and 10 mm high along x: by default its y axis (along the height) is
+    global y, so a tip force in y bends it about z with EI = w h^3 / 12, the weak way; with
+    section_y along z the same bending needs a force in z."""
+
+    def tip(force, section_y=None):
+        s = ancf.Structure(dimension=3)
+        kw = dict(width=0.02, height=0.01, elements=4, kind="frame", section_y=section_y, **STEEL_ED)
+        s.add_member("a", (0, 0, 0), (1, 0, 0), **kw)
+        s.add_support((0, 0, 0), "clamped")
+        s.add_point_load((1, 0, 0), force)
+        system = ancf.System(s)
+        q = ancf.solve_static(system, load_steps=1, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+        return ancf.point_position(system, q, (1, 0, 0)) - np.array([1.0, 0, 0])
+
+    by_default, turned = tip((0, 1.0, 0)), tip((0, 0, 1.0), section_y=(0.7, 0, 2.0))  # its x part is dropped
+    assert turned[2] == pytest.approx(by_default[1], rel=1e-9)
+    assert tip((0, 0, 1.0))[2] == pytest.approx(by_default[1] / 4, rel=1e-3)  # the stiff way: h^3 -> h w^2, 4 x
+    with pytest.raises(ancf.ModelError, match=r"member 'a': .*lies along the member"):
+        ancf.Structure(dimension=3).add_member("a", (0, 0, 0), (1, 0, 0), width=0.02, height=0.01,
+                                              kind="frame", section_y=(2, 0, 0), **STEEL_ED)  # fmt: skip
+    with pytest.raises(ancf.ModelError, match=r"section_y orients a frame's section; a beam has no section"):
+        ancf.Structure(dimension=3).add_member("a", (0, 0, 0), (1, 0, 0), width=0.02, height=0.01,
+                                              section_y=(0, 0, 1), **STEEL_ED)  # fmt: skip
+
+
+FRAME_FILE = """
+[model]
+name = "a frame member with its section turned"
+dimension = 3
+[[materials]]
+name = "steel"
+E = 2.0e11
+density = 7800.0
+[[sections]]
+name = "flat"
+width = 0.02
+height = 0.01
+[[members]]
+name = "a"
+kind = "{kind}"
+start = [0.0, 0.0, 0.0]
+end = [1.0, 0.0, 0.0]
+section = "flat"
+material = "steel"
+elements = 2
+section_y = [0.0, 0.0, 1.0]
+[[supports]]
+point = [0.0, 0.0, 0.0]
+kind = "clamped"
+"""
+
+
+def test_a_model_file_turns_a_frames_section_by_section_y_and_refuses_it_for_a_cable(tmp_path):
+    path = tmp_path / "frame.toml"
+    path.write_text(FRAME_FILE.format(kind="frame"))
+    frame = read_model(path).system.mesh.member_frame[0]
+    np.testing.assert_allclose(frame, [[1, 0, 0], [0, 0, -1], [0, 1, 0]], atol=1e-15)  # y = z, z = x cross y
+    path.write_text(FRAME_FILE.format(kind="beam"))
+    with pytest.raises(ancf.ModelError, match=r"members\[0\]: .*section_y orients a frame's section"):
+        read_model(path)

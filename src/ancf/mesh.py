@@ -259,7 +259,7 @@ def build_mesh(structure: Structure) -> Mesh:
         tolerance=tol,
         node_position=node_position,
         node_direction=direction[node_member],
-        member_frame=np.array([geometry.member_frame(t) for t in direction]),
+        member_frame=np.array([geometry.member_frame(t, m.section_y) for t, m in zip(direction, members)]),
         node_member=node_member,
         element_member=element_member,
         element_length=element_length,

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ancf import geometry
 from ancf.elements import MEMBER_KINDS, element_type
 from ancf.errors import ModelError
 from ancf.time_functions import TimeFunction, finite_number
@@ -157,6 +158,7 @@ class Member:
     elements: int
     kind: str = "beam"
     lumped_mass: bool = False
+    section_y: tuple[float, ...] | None = None  # a frame's: the direction its section's y axis leans to
 
     @property
     def length(self) -> float:
@@ -328,9 +330,12 @@ class Structure:
         density: float | None = None,
         kind: str = "beam",
         lumped_mass: bool = False,
+        section_y=None,
     ) -> Member:
-        """Add a straight member of `kind` "beam" or "bar"; the section may be given as width x
-        height, the material as E, density."""
+        """Add a straight member of `kind` "beam", "bar" or (in space) "frame"; the section may be
+        given as width x height, the material as E, density. A frame's `section_y` is a vector whose
+        part normal to the member is its section's y axis (the axis of `height` and of the bending
+        stiffness EI; default: global z x the member's axis, global x x it along z)."""
         name = str(name)
         where = f"member {name!r}"
         try:
@@ -367,7 +372,18 @@ class Structure:
                 raise ModelError(f"{where}: a {kind} needs the section's {what}")
         if lumped_mass and kind != "bar":
             raise ModelError(f"{where}: lumped mass is offered for bars only")
-        member = Member(name, start, end, section, material, int(elements), kind, bool(lumped_mass))
+        if section_y is not None:
+            if kind != "frame":
+                raise ModelError(f"{where}: section_y orients a frame's section; a {kind} has no section orientation")
+            section_y = _vector(section_y, "section_y", self.dimension)
+            if not any(section_y):
+                raise ModelError(f"{where}: section_y must not be zero")
+        member = Member(name, start, end, section, material, int(elements), kind, bool(lumped_mass), section_y)
+        if section_y is not None:
+            try:
+                geometry.member_frame(np.array(member.direction), section_y)
+            except ValueError as err:
+                raise ModelError(f"{where}: {err}") from None
         if member.length <= 1e-12 * max(1.0, *map(abs, start + end)):
             raise ModelError(f"{where}: zero length (start and end are both {start})")
         if not math.isfinite(member.length):

@@ -332,7 +332,9 @@ def _boolean(value) -> bool:
 
 
 def _add_member(structure: Structure, t: _Table, sections: dict, materials: dict) -> None:
-    t.allow("name", "start", "end", "length", "angle", "section", "material", "elements", "kind", "lumped_mass")
+    t.allow(
+        "name", "start", "end", "length", "angle", "section", "material", "elements", "kind", "lumped_mass", "section_y"
+    )
     name = t.get("name", _name, _REQUIRED)
     start = t.get("start", _vector(structure.dimension), _REQUIRED)
     end = _member_end(t, start)
@@ -345,9 +347,9 @@ def _add_member(structure: Structure, t: _Table, sections: dict, materials: dict
     elements = t.get("elements", _integer, _REQUIRED)
     kind = t.get("kind", _one_of(*MEMBER_KINDS), "beam")
     lumped = t.get("lumped_mass", _boolean, False)
-    member = _wrapped(
-        t, None, structure.add_member, name, start, end, elements=elements, kind=kind, lumped_mass=lumped, **refs
-    )
+    section_y = t.get("section_y", _vector(structure.dimension))
+    options = dict(elements=elements, kind=kind, lumped_mass=lumped, section_y=section_y)
+    member = _wrapped(t, None, structure.add_member, name, start, end, **options, **refs)
     _plausible(t, None, member.length, "length")
 
 
