@@ -812,3 +812,11 @@ def test_a_model_file_turns_a_frames_section_by_section_y_and_refuses_it_for_a_c
     path.write_text(FRAME_FILE.format(kind="beam"))
     with pytest.raises(ancf.ModelError, match=r"members\[0\]: .*section_y orients a frame's section"):
         read_model(path)
+
+
+def test_a_clamped_drive_of_a_frame_node_is_refused_rather_than_leaving_its_twist_free():
+    s = l_of_frames("constraint", 2)
+    s.supports.clear()
+    s.add_drive((0, 0, 0), "clamped", angle=ancf.TimeFunction.spin_up(1.0, 1.0), axis=(0, 0, 1))
+    with pytest.raises(ancf.ModelError, match=r"a clamped drive of a frame's node is not offered yet"):
+        ancf.System(s)

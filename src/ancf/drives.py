@@ -41,6 +41,11 @@ def drive_rows(system) -> tuple[list[DriveRow], list[np.ndarray]]:
             if not slopes:
                 raise ModelError(f"{where}: only bars meet there, and a bar has no slope to clamp: use kind = 'pinned'")
             slopes = slopes if system.is_hinge(drive.point) else slopes[:1]
+            if any(cmap.block_type[b].vectors > 1 for b in slopes):
+                raise ModelError(
+                    f"{where}: a clamped drive of a frame's node is not offered yet (its rows would turn the "
+                    "member's axis and leave its twist free): use kind = 'pinned', or a clamped support"
+                )
         rows += (_planar_rows if structure.dimension == 2 else _space_rows)(system, drive, nodes[0], slopes, where)
         per_drive.append(np.arange(start, len(rows)))
     return rows, per_drive
