@@ -228,10 +228,14 @@ def _upper(i, j, n):
 
 
 @njit(cache=True, inline="always")
-def _scales(L, D):
-    """The slots' scale into D (8,): 1/L for positions, 1 for gradients (e_scaled = D e)."""
+def _scaled(w, j, L, D, e):
+    """Element j of the batch w scaled, e (8, 3) = D e with the slots' scales D (8,): 1/L for
+    positions, 1 for gradients."""
     D[:] = 1.0
     D[0] = D[4] = 1.0 / L
+    for a in range(SLOTS):
+        for x in range(3):
+            e[a, x] = D[a] * w[(3 * a + x) * CHUNK + j]
 
 
 @njit(cache=True)
@@ -251,10 +255,7 @@ def elastic_forces(p, start, nb, w, K, with_tangent):
     D = np.empty(SLOTS)
     for j in range(nb):
         L = p.L[start + j]
-        _scales(L, D)
-        for a in range(SLOTS):
-            for x in range(3):
-                e[a, x] = D[a] * w[(3 * a + x) * C + j]
+        _scaled(w, j, L, D, e)
         for r in range(p.table_B.shape[0]):
             B = p.table_B[r]
             Lp = L ** -p.table_power[r]
@@ -290,16 +291,12 @@ def elastic_forces(p, start, nb, w, K, with_tangent):
 @njit(cache=True)
 def strain_energy(p, start, nb, w):
     """The strain energy summed over elements start .. start + nb - 1 (rows E of w)."""
-    C = CHUNK
     e = np.empty((SLOTS, 3))
     D = np.empty(SLOTS)
     U = 0.0
     for j in range(nb):
         L = p.L[start + j]
-        _scales(L, D)
-        for a in range(SLOTS):
-            for x in range(3):
-                e[a, x] = D[a] * w[(3 * a + x) * C + j]
+        _scaled(w, j, L, D, e)
         for r in range(p.table_B.shape[0]):
             B = p.table_B[r]
             q = 0.0

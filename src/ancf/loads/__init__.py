@@ -84,6 +84,33 @@ def step_work(loads, q0, q1, t0, t1):
     return work
 
 
+def moment_arrays(rows: list, cmap, width: int, components: tuple[int, ...]) -> tuple:
+    """The arrays (value, function, dofs, T, offset, pos) that every moment kind holds, of moment rows
+    (ancf.loads.moments.MomentRow) on blocks of `width` values, each value of shape `components`;
+    pos (the tangent's places in Newton's matrix) not set yet (-1): see with_block_positions."""
+    k = len(rows)
+    return (
+        np.array([r.value for r in rows], dtype=float).reshape((k, *components)),
+        np.array([r.function for r in rows], dtype=np.int64).reshape(k),
+        np.array([cmap.dofs[r.block][:width] for r in rows], dtype=np.int64).reshape(k, width),
+        np.array([cmap.T[r.block][:width, :width] for r in rows], dtype=float).reshape(k, width, width),
+        np.array([cmap.offset[r.block][:width] for r in rows], dtype=float).reshape(k, width),
+        -np.ones((k, width, width), dtype=np.int64),
+    )
+
+
+def block_clique(kind) -> np.ndarray:
+    """(k, width) the coordinates of each moment's block: the clique its tangent couples (a kind's clique)."""
+    return kind.dofs
+
+
+def with_block_positions(kind, positions):
+    """The moment kind with the places of its blocks' tangent entries in a storage of Newton's matrix,
+    positions(rows, cols) (a kind's with_positions)."""
+    d = kind.dofs
+    return kind._replace(pos=np.ascontiguousarray(positions(d[:, :, None], d[:, None, :])))
+
+
 def amplitudes(loads: Loads, t) -> np.ndarray:
     """(instants, functions) every load amplitude at the times t."""
     f = loads.forces.functions

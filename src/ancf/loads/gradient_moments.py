@@ -16,7 +16,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.loads import load_scale, load_terms, load_work
+from ancf.loads import block_clique, load_scale, load_terms, load_work, moment_arrays, with_block_positions
+from ancf.loads.space_moments import vector_moments_scale
 from ancf.time_functions import TimeFunctions, evaluate_function
 
 SIZE = 9  # the gradient block: three vectors of three components
@@ -36,25 +37,10 @@ class GradientMoments(NamedTuple):
     @classmethod
     def from_rows(cls, rows: list, cmap, functions: TimeFunctions) -> "GradientMoments":
         """The moments of these rows (ancf.loads.moments.MomentRow, value a 3-vector)."""
-        k = len(rows)
-        return cls(
-            np.array([r.value for r in rows], dtype=float).reshape(k, 3),
-            np.array([r.function for r in rows], dtype=np.int64).reshape(k),
-            np.array([cmap.dofs[r.block][:SIZE] for r in rows], dtype=np.int64).reshape(k, SIZE),
-            np.array([cmap.T[r.block][:SIZE, :SIZE] for r in rows], dtype=float).reshape(k, SIZE, SIZE),
-            np.array([cmap.offset[r.block][:SIZE] for r in rows], dtype=float).reshape(k, SIZE),
-            -np.ones((k, SIZE, SIZE), dtype=np.int64),
-            functions,
-        )
+        return cls(*moment_arrays(rows, cmap, SIZE, (3,)), functions)
 
-    def clique(self) -> np.ndarray:
-        """(k, 9) the coordinates of each moment's gradients."""
-        return self.dofs
-
-    def with_positions(self, positions) -> "GradientMoments":
-        """The moments with the matrix positions of their gradients in a storage (positions(rows, cols))."""
-        d = self.dofs
-        return self._replace(pos=np.ascontiguousarray(positions(d[:, :, None], d[:, None, :])))
+    clique = block_clique
+    with_positions = with_block_positions
 
 
 @njit(cache=True, inline="always")
@@ -90,14 +76,7 @@ def _moment_terms(loads, q, t, load_factor, R, data, with_matrix):
                 R[d] -= v
 
 
-@load_scale.register(GradientMoments)
-def _moment_scale(loads, t, scale):
-    """scale + sum |M(t)| (load_scale)."""
-    for j in range(loads.value.shape[0]):
-        v = loads.value[j]
-        size = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
-        scale += abs(size * evaluate_function(loads.functions, loads.function[j], t)[0])
-    return scale
+load_scale.register(GradientMoments)(vector_moments_scale)
 
 
 @load_work.register(GradientMoments)

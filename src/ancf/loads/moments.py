@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ancf.loads import load_scale, load_terms, load_work
+from ancf.loads import block_clique, load_scale, load_terms, load_work, moment_arrays, with_block_positions
 from ancf.mapping import planar_block
 from ancf.time_functions import TimeFunctions, evaluate_function
 
@@ -37,27 +37,12 @@ class PlanarMoments(NamedTuple):
     functions: TimeFunctions
 
     @classmethod
-    def from_rows(cls, rows: list[MomentRow], cmap, functions: TimeFunctions) -> "PlanarMoments":
+    def from_rows(cls, rows: list, cmap, functions: TimeFunctions) -> "PlanarMoments":
         """The moments of these rows, with no matrix positions yet."""
-        k = len(rows)
-        return cls(
-            np.array([r.value for r in rows], dtype=float).reshape(k),
-            np.array([r.function for r in rows], dtype=np.int64).reshape(k),
-            np.array([cmap.dofs[r.block][:2] for r in rows], dtype=np.int64).reshape(k, 2),
-            np.array([cmap.T[r.block][:2, :2] for r in rows], dtype=float).reshape(k, 2, 2),
-            np.array([cmap.offset[r.block][:2] for r in rows], dtype=float).reshape(k, 2),
-            -np.ones((k, 2, 2), dtype=np.int64),
-            functions,
-        )
+        return cls(*moment_arrays(rows, cmap, 2, ()), functions)
 
-    def clique(self) -> np.ndarray:
-        """(k, 2) the coordinates each moment's tangent couples."""
-        return self.dofs
-
-    def with_positions(self, positions) -> "PlanarMoments":
-        """The moments with the matrix positions of their tangents in a storage (positions(rows, cols))."""
-        d = self.dofs
-        return self._replace(pos=np.ascontiguousarray(positions(d[:, :, None], d[:, None, :])))
+    clique = block_clique
+    with_positions = with_block_positions
 
 
 @load_terms.register(PlanarMoments)

@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ancf.loads import load_scale, load_terms, load_work
+from ancf.loads import block_clique, load_scale, load_terms, load_work, moment_arrays, with_block_positions
 from ancf.time_functions import TimeFunctions, evaluate_function
 
 
@@ -34,25 +34,10 @@ class SpaceMoments(NamedTuple):
     @classmethod
     def from_rows(cls, rows: list, cmap, functions: TimeFunctions) -> "SpaceMoments":
         """The moments of these rows (ancf.loads.moments.MomentRow, value a 3-vector), no matrix positions yet."""
-        k = len(rows)
-        return cls(
-            np.array([r.value for r in rows], dtype=float).reshape(k, 3),
-            np.array([r.function for r in rows], dtype=np.int64).reshape(k),
-            np.array([cmap.dofs[r.block][:3] for r in rows], dtype=np.int64).reshape(k, 3),
-            np.array([cmap.T[r.block][:3, :3] for r in rows], dtype=float).reshape(k, 3, 3),
-            np.array([cmap.offset[r.block][:3] for r in rows], dtype=float).reshape(k, 3),
-            -np.ones((k, 3, 3), dtype=np.int64),
-            functions,
-        )
+        return cls(*moment_arrays(rows, cmap, 3, (3,)), functions)
 
-    def clique(self) -> np.ndarray:
-        """(k, 3) the coordinates each moment's tangent couples."""
-        return self.dofs
-
-    def with_positions(self, positions) -> "SpaceMoments":
-        """The moments with the matrix positions of their tangents in a storage (positions(rows, cols))."""
-        d = self.dofs
-        return self._replace(pos=np.ascontiguousarray(positions(d[:, :, None], d[:, None, :])))
+    clique = block_clique
+    with_positions = with_block_positions
 
 
 @njit(cache=True, inline="always")
@@ -92,14 +77,16 @@ def _moment_terms(loads, q, t, load_factor, R, data, with_matrix):
                         data[p] -= h
 
 
-@load_scale.register(SpaceMoments)
-def _moment_scale(loads, t, scale):
-    """scale + sum |M(t)| (load_scale)."""
+def vector_moments_scale(loads, t, scale):
+    """scale + sum |M(t)| over moment vectors (load_scale of the moment kinds in space)."""
     for j in range(loads.value.shape[0]):
         v = loads.value[j]
         size = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         scale += abs(size * evaluate_function(loads.functions, loads.function[j], t)[0])
     return scale
+
+
+load_scale.register(SpaceMoments)(vector_moments_scale)
 
 
 @load_work.register(SpaceMoments)
