@@ -135,3 +135,18 @@ def test_a_pendulum_in_dynamics_is_not_told_of_its_swing(tmp_path, capsys):
     path.write_text(HEAD + PENDULUM + GRAVITY + DYNAMIC)
     assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 0
     assert "free motion" not in capsys.readouterr().err
+
+
+def test_a_drive_whose_rate_jumps_at_the_start_is_told_as_the_cause_when_dynamics_fails(tmp_path, capsys):
+    """A node inside a cantilever pulled across at 0.2 m/s from rest: the impulse fails the run (after
+    the step halvings), and the message says why; the same ramp from 0.01 s runs."""
+    drive = '[[drives]]\npoint = [0.5, 0.0]\ny = {{ kind = "ramp", start = {start}, end = 0.05, value = 0.01 }}\n'
+    model = member("a", (0.0, 0.0), (1.0, 0.0), n=4) + support((0.0, 0.0), "clamped")
+    run = '[analysis]\ntype = "dynamic"\nt_end = 0.05\nstep = 0.01\n'
+    path = tmp_path / "pulled.toml"
+    path.write_text(HEAD + model + drive.format(start=0.0) + run)
+    assert main(["run", str(path), "--out", str(tmp_path / "out"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "The drives' rates jump as the run starts (C_q v + C_t = 0.2 just after t = 0" in err
+    path.write_text(HEAD + model + drive.format(start=0.01) + run)
+    assert main(["run", str(path), "--out", str(tmp_path / "smooth"), "--quiet"]) == 0

@@ -508,11 +508,15 @@ class _Run:
         self.records: list[_Record] = []
         self.steps = StepRecord(step_history)
         self.reductions: list[tuple[float, float, str]] = []
+        self.start_jump = 0.0  # the drives' rates just after t = 0 less the start's (0 on resuming)
         self.longest = 16  # steps in the first compiled stretch; then as many as take STRETCH_SECONDS
         self.saved = time.perf_counter()  # when the last checkpoint was handed out (or the run started)
 
     def start(self, q: np.ndarray, v: np.ndarray) -> None:
-        """From q, v at t = 0, recorded if it is an output instant."""
+        """From q, v at t = 0, recorded if it is an output instant. How far v is from the drives'
+        rates just after t = 0 is kept (a drive whose rate jumps there gives the start an impulse)."""
+        if self.system.driven:
+            self.start_jump = constraint_velocity(self.system, q, v, np.nextafter(0.0, 1.0)) / (1.0 + np.abs(v).max())
         self.state = self.stepper.initial_state(q, v)
         self.balance = Balance(sum(self.stepper.energies(self.state.q, self.state.v)), 0.0)
         if self.record_every_step or np.any(np.abs(self.outputs) <= 1e-12):
@@ -663,6 +667,12 @@ class _Run:
                 f"{self.system.describe_unknown(fail.worst)}. Output instants kept in err.trajectory: "
                 f"{len(self.records)}."
             )
+            if self.start_jump > 1e-8:
+                message += (
+                    f" The drives' rates jump as the run starts (C_q v + C_t = {self.start_jump:.3g} just after "
+                    "t = 0, from the start's velocities): an impulse the structure may not take; start the drives "
+                    "smoothly (spin_up, or a table whose first stretch is flat) or give the start their velocity"
+                )
             raise self.stopped(SolverError, message) from None
         self.reductions.append((self.t, h, fail.why))
         return h / 2.0
