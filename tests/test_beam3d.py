@@ -13,6 +13,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from element_kernels import energies, forces, mass_matrix, properties, scales, straight
+from space_frame_theory import SpaceFrame
 
 import ancf
 from ancf.assembly import element_forces
@@ -820,3 +821,38 @@ def test_a_clamped_drive_of_a_frame_node_is_refused_rather_than_leaving_its_twis
     s.add_drive((0, 0, 0), "clamped", angle=ancf.TimeFunction.spin_up(1.0, 1.0), axis=(0, 0, 1))
     with pytest.raises(ancf.ModelError, match=r"a clamped drive of a frame's node is not offered yet"):
         ancf.System(s)
+
+
+SPACE_FRAME = [("left", (0, 0, 0), (0, 0, 1)), ("right", (1.2, 0, 0), (1.2, 0, 1)),
+               ("beam", (0, 0, 1), (1.2, 0, 1)), ("arm", (1.2, 0, 1), (1.2, 0.8, 1))]  # fmt: skip
+ARM_TIP, SPACE_LOAD = (1.2, 0.8, 1.0), (0.3, -0.5, -1.0)
+
+
+@pytest.mark.parametrize("method", ["transformation", "constraint"])
+def test_a_space_frame_meets_linear_space_frame_theory(method):
+    """A portal clamped at both feet with an arm off one corner, out of the portal's plane, flat
+    20 x 10 mm sections (two bending stiffnesses, the section's orientation mattering), a load with
+    all three components at the arm's tip: the displacements of the tip and of both corners against
+    the 12-dof Euler-Bernoulli frame elements of linear theory (tests/space_frame_theory.py, with the
+    members' section axes from the mesh), at second order in the elements (measured 1.06e-3 of the
+    tip's displacement with 8 elements per member, 8.8e-5 with 32)."""
+    errors = []
+    for n in (8, 32):
+        s = ancf.Structure(dimension=3, joint_method=method)
+        for name, a, b in SPACE_FRAME:
+            s.add_member(name, a, b, width=0.02, height=0.01, elements=n, kind="frame", **STEEL_ED)
+        theory = SpaceFrame()
+        system = ancf.System(s)  # for the members' section axes only
+        for i, m in enumerate(s.members):
+            theory.add_member(m.start, m.end, system.mesh.member_frame[i].T, m.EA, m.GJ, m.EI_y, m.EI)
+        for foot in ((0, 0, 0), (1.2, 0, 0)):
+            s.add_support(foot, "clamped")
+            theory.support(foot, "clamped")
+        s.add_point_load(ARM_TIP, SPACE_LOAD)
+        theory.load(ARM_TIP, SPACE_LOAD)
+        expected = theory.displacements()
+        points = (ARM_TIP, (0.0, 0.0, 1.0), (1.2, 0.0, 1.0))
+        got = [linear_tip(s, p) for p in points]
+        scale = np.linalg.norm(expected[theory.point(ARM_TIP)])
+        errors.append(max(np.linalg.norm(g - expected[theory.point(p)]) for g, p in zip(got, points)) / scale)
+    assert errors[1] < 1.5e-4 and errors[0] > 8 * errors[1], errors
