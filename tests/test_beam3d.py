@@ -856,3 +856,30 @@ def test_a_space_frame_meets_linear_space_frame_theory(method):
         scale = np.linalg.norm(expected[theory.point(ARM_TIP)])
         errors.append(max(np.linalg.norm(g - expected[theory.point(p)]) for g, p in zip(got, points)) / scale)
     assert errors[1] < 1.5e-4 and errors[0] > 8 * errors[1], errors
+
+
+def test_a_frame_meets_a_bar_rigidly_or_a_cable_by_a_hinge_and_a_rigid_joint_of_the_two_is_refused():
+    """Frames share positions with bars (a bar has no orientation) and with cables at a hinge, where
+    the cable then swings freely (found as a free motion); a rigid joint between a frame's gradients
+    and a cable's slope is not offered and says so."""
+
+    def l_shape(method, other):
+        s = ancf.Structure(dimension=3, joint_method=method)
+        s.add_member("f", (0, 0, 0), (1, 0, 0), width=0.02, height=0.02, elements=2, kind="frame", **STEEL_ED)
+        s.add_member("c", (1, 0, 0), (1, 1, 0), width=0.02, height=0.02, elements=1, kind=other, **STEEL_ED)
+        s.add_support((0, 0, 0), "clamped")
+        return s
+
+    truss = l_shape("constraint", "bar")
+    truss.add_support((1, 1, 0), "pinned")
+    truss.add_point_load((1, 0, 0), (0, 0, -1.0))
+    system = ancf.System(truss)
+    q = ancf.solve_static(system, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+    # the bar along y holds nothing in z: the frame's tip deflects as a cantilever's, P L^3 / (3 EI_y),
+    # by 1/(12 n^2) more with n = 2 elements (the element's convergence)
+    deflection = ancf.point_position(system, q, (1, 0, 0))[2]
+    assert -deflection * 3 * truss.members[0].EI_y == pytest.approx(1.0 + 1.0 / 48, rel=1e-3)
+    swing = ancf.free_motion(ancf.System(l_shape("hinge", "beam")))
+    assert swing is not None and swing.members == ("c",) and swing.hinges == ((1.0, 0.0, 0.0),)
+    with pytest.raises(ancf.ModelError, match=r"a rigid joint between them is not offered yet: join them by a hinge"):
+        ancf.System(l_shape("constraint", "beam"))

@@ -210,13 +210,8 @@ def _constraint(b: _Builder, ends: _Orientations) -> list:
     return ends.node_type.rigid_joint.joint_rows(ends.blocks, ends.frames, ends.label, b.add_block)
 
 
-def _hinge(b: _Builder, ends: _Orientations) -> list:
-    """A hinge: own orientations, nothing between them."""
-    return []
-
-
-METHODS = {"transformation": _transformation, "constraint": _constraint, "hinge": _hinge}
-assert tuple(METHODS) == JOINT_METHODS
+RIGID = {"transformation": _transformation, "constraint": _constraint}  # a hinge relates no orientations
+assert (*RIGID, "hinge") == JOINT_METHODS
 
 
 def _resolve_joints(mesh: Mesh) -> dict[int, str]:
@@ -290,7 +285,10 @@ def _orientations(b: _Builder, mesh: Mesh, nodes: list[int], point: tuple[float,
         return None
     types = {b.node_type[n] for n in with_orientation}
     if len(types) > 1:
-        raise ModelError(f"{where}: members of different node types ({sorted(t.name for t in types)}) meet there")
+        raise ModelError(
+            f"{where}: members of different node types ({sorted(t.name for t in types)}) meet there, and a rigid "
+            "joint between them is not offered yet: join them by a hinge (their positions shared)"
+        )
     frames = [mesh.member_frame[mesh.node_member[n]] for n in with_orientation]
     return _Orientations(types.pop(), _orientation_blocks(b, with_orientation), frames, where, point)
 
@@ -307,14 +305,15 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
     for p, nodes in enumerate(point_nodes):
         point = mesh.points[p]
         positions = [int(b.node_first_block[n]) for n in nodes]
-        ends = _orientations(b, mesh, nodes, tuple(float(x) for x in point))
         if len(nodes) > 1:
             b.share(positions, [np.eye(len(point))] * len(nodes), point)
         kind = supports.get(nodes[0])
         method = methods.get(p)
         if method is not None:
-            if ends is not None and not (kind == "clamped" and method == "constraint"):  # a clamp holds them all
-                rows += METHODS[method](b, ends)
+            rigid = method in RIGID and not (kind == "clamped" and method == "constraint")  # a clamp holds them all
+            ends = _orientations(b, mesh, nodes, tuple(float(x) for x in point)) if rigid else None
+            if ends is not None:
+                rows += RIGID[method](b, ends)
             joints.append(JointInfo(p, tuple(point), method, mesh.point_ends[p]))
         if kind is not None:
             for pos in positions:
