@@ -772,3 +772,36 @@ def test_the_summary_line_names_the_files_written_and_no_others(tmp_path):
     line = next(s for s in proc.stdout.splitlines() if s.startswith("wrote "))
     assert line == f"wrote {out}/: results.h5, shape.pvd, summary.json (1 output instants)"
     assert sorted(p.name for p in out.iterdir() if p.is_file()) == ["results.h5", "shape.pvd", "summary.json"]
+
+
+def test_plot_puts_three_members_a_row_and_draws_no_reference_state_of_a_modal_analysis(tmp_path):
+    """The braced frame's five members: strain.png two rows of panels (three members a row, not five
+    side by side); the portal's modes about its reference: modes.png only (strain and shape are zero)."""
+    from PIL import Image
+
+    for model, name in ((EXAMPLES / "braced_frame.toml", "braced"), (EXAMPLES / "portal_modes.toml", "modes")):
+        assert ancf_cli("run", model, "--out", tmp_path / name, "--quiet").returncode == 0
+        assert ancf_cli("plot", tmp_path / name / "results.h5", "--out", tmp_path / f"{name}-figs").returncode == 0
+    width, height = Image.open(tmp_path / "braced-figs" / "strain.png").size
+    assert width == 3 * 4.5 * 120 and height == 4 * 3.25 * 120
+    assert sorted(p.name for p in (tmp_path / "modes-figs").iterdir()) == ["modes.png"]
+
+
+def test_the_figures_axes_show_zero_and_values_without_an_offset():
+    """A constant curvature of 2 pi with a wiggle of 0.5 %, as a roll-up gives: drawn on an axis from
+    zero, it stays flat, and its tick labels are the values themselves (no offset text)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ancf.io.figures import _readable
+
+    fig, ax = plt.subplots()
+    ax.plot([0, 1, 2, 3], [6.273, 6.303, 6.273, 6.303])
+    _readable(ax)
+    fig.canvas.draw()
+    low, high = ax.get_ylim()
+    assert low <= 0.0 < 6.303 <= high
+    assert ax.yaxis.get_offset_text().get_text() == ""
+    plt.close(fig)

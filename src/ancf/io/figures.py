@@ -85,66 +85,8 @@ def write_figures(results_file: Path, out: Path, scale: float = 1.0) -> list[Pat
         shown = _instants(len(f["time"]))
         written = []
 
-        fig, axes = plt.subplots(
-            2, len(members), figsize=(4.5 * len(members), 6.5), squeeze=False, sharex="col", layout="constrained"
-        )
-        sides = f["joint_sides"]
-        side_member, side_end = list(sides.attrs["member"]), list(sides.attrs["end"])
-        for col, name in enumerate(members):
-            g = f["members"][name]
-            length = g.attrs["length"]
-            ends = [
-                (j, 0.0 if e == "start" else length) for j, (m, e) in enumerate(zip(side_member, side_end)) if m == name
-            ]
-            for n, i in enumerate(shown):
-                axes[0, col].plot(g["s"][:], g["strain"][i], ".-", color=f"C{n}", label=_label(f, i))
-                curvature = g["curvature"][i]  # in space a vector: its length is drawn
-                curvature = np.linalg.norm(curvature, axis=-1) if curvature.ndim == 2 else curvature
-                axes[1, col].plot(g["s"][:], curvature, ".-", color=f"C{n}")
-                for j, s in ends:  # the joint strain to use, at the member's end
-                    axes[0, col].plot(
-                        s, sides["force_strain"][i, j], "D", mfc="none", ms=8, color=f"C{n}",
-                        label="force-balance joint strain" if n == 0 else None,
-                    )  # fmt: skip
-            axes[0, col].set_title(f"member {name}")
-            axes[1, col].set_xlabel("arc length s [m]")
-        axes[0, 0].set_ylabel("axial strain")
-        space = f["members"][members[0]]["shape"]["reference_position"].shape[-1] == 3
-        axes[1, 0].set_ylabel("curvature |kappa| [1/m]" if space else "curvature [1/m]")
-        fig.suptitle(title)
-        handles = {}
-        for ax in axes[0]:
-            handles.update(zip(*reversed(ax.get_legend_handles_labels())))
-        fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=4, fontsize="small")
-        written.append(out / "strain.png")
-        fig.savefig(written[-1], dpi=120)
-        plt.close(fig)
-
-        # in the plane one view; in space the three orthographic views and a perspective one
-        views = [(0, 1)] if not space else [(0, 1), (0, 2), (1, 2), None]
-        fig = plt.figure(figsize=(6, 5.5) if not space else (10, 9), layout="constrained")
-        for v, axes_of in enumerate(views):
-            ax = _axes(fig, 1 if not space else 2, 1 if not space else 2, v + 1, axes_of is None)
-            drawn = []
-            for k, name in enumerate(members):
-                g = f["members"][name]["shape"]
-                ref = g["reference_position"][:]
-                seen = ref if axes_of is None else ref[:, axes_of]
-                ax.plot(*seen.T, "k--", lw=0.8, label="undeformed" if k == 0 and v == 0 else None)
-                drawn.append(seen)
-                for j, i in enumerate(shown):
-                    p = ref + scale * (g["position"][i] - ref)
-                    p = p if axes_of is None else p[:, axes_of]
-                    ax.plot(*p.T, color=f"C{j}", label=_label(f, i) if k == 0 and v == 0 else None)
-                    drawn.append(p)
-            _frame_shape(ax, np.vstack(drawn), axes_of)
-        heading = title if scale == 1 else f"{title} (displacements x {scale:g})"
-        fig.suptitle(heading) if space else ax.set_title(heading)
-        fig.legend(loc="outside lower center", ncols=4, fontsize="small")  # beside the structure, not over it
-        written.append(out / "shape.png")
-        fig.savefig(written[-1], dpi=120)
-        plt.close(fig)
-
+        if not _at_the_reference(f, members):  # a modal analysis about the reference: nothing to draw
+            written += _state_figures(f, members, shown, title, out, scale)
         if f.attrs["analysis"] == "dynamic" and len(f["time"]) >= 2:
             fig, ax = plt.subplots(figsize=(6, 4))
             few = len(f["time"]) <= 20  # output instants only: no line that suggests values in between
@@ -240,3 +182,99 @@ def _modes_figure(f, members: list[str], title: str, path: Path) -> Path:
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+COLUMNS = 3  # members side by side in strain.png; more go on further rows
+
+
+def _at_the_reference(f, members: list[str]) -> bool:
+    """Whether a modal analysis's only state is the undeformed reference (its strain and shape are zero)."""
+    if f.attrs["analysis"] != "modal":
+        return False
+    shapes = [f["members"][name]["shape"] for name in members]
+    return all(np.array_equal(g["position"][0], g["reference_position"][:]) for g in shapes)
+
+
+def _readable(ax) -> None:
+    """Values as they are (no offset like 1e-11 + 1.133e-6) on an axis that shows zero: round-off and
+    a small variation of a large value stay small on it."""
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.axhline(0.0, color="0.75", lw=0.6, zorder=0)
+
+
+def _state_figures(f, members: list[str], shown: list[int], title: str, out: Path, scale: float) -> list[Path]:
+    """strain.png (axial strain and curvature along every member, COLUMNS members a row) and shape.png."""
+    import matplotlib.pyplot as plt
+
+    written = []
+    columns = min(len(members), COLUMNS)
+    rows = -(-len(members) // columns)
+    fig, grid = plt.subplots(
+        2 * rows, columns, figsize=(4.5 * columns, 3.25 * 2 * rows), squeeze=False, layout="constrained"
+    )
+    sides = f["joint_sides"]
+    side_member, side_end = list(sides.attrs["member"]), list(sides.attrs["end"])
+    space = f["members"][members[0]]["shape"]["reference_position"].shape[-1] == 3
+    for k in range(len(members), rows * columns):  # the empty places of the last row
+        grid[2 * (k // columns), k % columns].set_visible(False)
+        grid[2 * (k // columns) + 1, k % columns].set_visible(False)
+    for k, name in enumerate(members):
+        axes = grid[2 * (k // columns) : 2 * (k // columns) + 2, k % columns]
+        g = f["members"][name]
+        length = g.attrs["length"]
+        ends = [
+            (j, 0.0 if e == "start" else length) for j, (m, e) in enumerate(zip(side_member, side_end)) if m == name
+        ]
+        for n, i in enumerate(shown):
+            axes[0].plot(g["s"][:], g["strain"][i], ".-", color=f"C{n}", label=_label(f, i))
+            curvature = g["curvature"][i]  # in space a vector: its length is drawn
+            curvature = np.linalg.norm(curvature, axis=-1) if curvature.ndim == 2 else curvature
+            axes[1].plot(g["s"][:], curvature, ".-", color=f"C{n}")
+            for j, s in ends:  # the joint strain to use, at the member's end
+                axes[0].plot(
+                    s, sides["force_strain"][i, j], "D", mfc="none", ms=8, color=f"C{n}",
+                    label="force-balance joint strain" if n == 0 else None,
+                )  # fmt: skip
+        axes[0].set_title(f"member {name}")
+        axes[1].set_xlabel("arc length s [m]")
+    for ax in grid[0::2, 0]:
+        ax.set_ylabel("axial strain")
+    for ax in grid[1::2, 0]:
+        ax.set_ylabel("curvature |kappa| [1/m]" if space else "curvature [1/m]")
+    for ax in grid.ravel():
+        _readable(ax)
+    fig.suptitle(title)
+    handles = {}
+    for ax in grid[0::2].ravel():
+        handles.update(zip(*reversed(ax.get_legend_handles_labels())))
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncols=4, fontsize="small")
+    written.append(out / "strain.png")
+    fig.savefig(written[-1], dpi=120)
+    plt.close(fig)
+
+    # in the plane one view; in space the three orthographic views and a perspective one
+    views = [(0, 1)] if not space else [(0, 1), (0, 2), (1, 2), None]
+    fig = plt.figure(figsize=(6, 5.5) if not space else (10, 9), layout="constrained")
+    for v, axes_of in enumerate(views):
+        ax = _axes(fig, 1 if not space else 2, 1 if not space else 2, v + 1, axes_of is None)
+        drawn = []
+        for k, name in enumerate(members):
+            g = f["members"][name]["shape"]
+            ref = g["reference_position"][:]
+            seen = ref if axes_of is None else ref[:, axes_of]
+            ax.plot(*seen.T, "k--", lw=0.8, label="undeformed" if k == 0 and v == 0 else None)
+            drawn.append(seen)
+            for j, i in enumerate(shown):
+                p = ref + scale * (g["position"][i] - ref)
+                p = p if axes_of is None else p[:, axes_of]
+                ax.plot(*p.T, color=f"C{j}", label=_label(f, i) if k == 0 and v == 0 else None)
+                drawn.append(p)
+        _frame_shape(ax, np.vstack(drawn), axes_of)
+    heading = title if scale == 1 else f"{title} (displacements x {scale:g})"
+    fig.suptitle(heading) if space else ax.set_title(heading)
+    fig.legend(loc="outside lower center", ncols=4, fontsize="small")  # beside the structure, not over it
+    written.append(out / "shape.png")
+    fig.savefig(written[-1], dpi=120)
+    plt.close(fig)
+
+    return written
