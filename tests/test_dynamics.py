@@ -211,3 +211,17 @@ def test_a_failing_run_says_where_and_keeps_its_output():
     assert not partial.completed and partial.message == message
     assert partial.t[0] == 0.0 and partial.q.shape == (len(partial.t), system.n)
     assert partial.n_step_reductions == 1
+
+
+def test_the_statistics_of_a_run_say_why_its_steps_were_halved():
+    """Results' statistics (summary.json, and ancf run's summary line) count each reason of the halvings."""
+    from ancf.cli import _statistics
+    from ancf.io.results import Results
+
+    run = ancf.solve_dynamic(ancf.System(stepped_beam("transformation", 0.001, 4)), 2.5, 1e-2, output_times=[2.5])
+    statistics = Results.from_trajectory(run).statistics
+    parts = [part.split(" x ", 1) for part in statistics["step_reductions_why"].split("; ")]
+    assert sum(int(count) for count, _ in parts) == run.n_step_reductions > 0
+    assert {why for _, why in parts} == {why for _, _, why in run.reductions}
+    line = _statistics(Results.from_trajectory(run))
+    assert f"{run.n_step_reductions} step halvings ({statistics['step_reductions_why']})" in line

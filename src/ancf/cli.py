@@ -325,9 +325,10 @@ def _statistics(results) -> str:
     elif results.kind == "static":
         work = f"{st['load_steps']} load steps, {st['newton_iterations']} Newton iterations"
     else:
-        work = (
-            f"{st['steps']} steps, {st['newton_iterations']} Newton iterations, {st['step_reductions']} step halvings"
-        )
+        work = f"{st['steps']} steps, {st['newton_iterations']} Newton iterations"
+        work += f", {st['step_reductions']} step halvings"
+        if st.get("step_reductions_why"):
+            work += f" ({st['step_reductions_why']})"
     return f"{results.kind} analysis, {work}, {st['wall_time_s']:.3g} s"
 
 

@@ -8,6 +8,7 @@ points (SHAPE_POINTS_PER_ELEMENT).
 
 import json
 import os
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -30,6 +31,12 @@ UNITS = {
     "force_axial": "N", "force": "N", "xy": "m", "node_coordinates": "m or 1", "node_reference": "m or 1",
     "omega": "rad/s", "frequency": "Hz", "omega_squared": "rad^2/s^2", "mode_displacement": "1",
 }  # fmt: skip
+
+
+def _reasons(reductions) -> str:
+    """Why steps were halved, each reason with its count: "2 x the step raises the total energy"."""
+    counts = Counter(why for _, _, why in reductions)
+    return "; ".join(f"{count} x {why}" for why, count in counts.most_common())
 
 
 @dataclass
@@ -176,6 +183,7 @@ class Results:
                 "steps": traj.n_steps,
                 "newton_iterations": traj.n_iterations,
                 "step_reductions": traj.n_step_reductions,
+                "step_reductions_why": _reasons(traj.reductions),
                 "factorizations": traj.n_factorizations,
                 "perturbed_pivots": traj.perturbed_pivots,
                 "wall_time_s": wall_time,
