@@ -419,3 +419,21 @@ def test_the_command_line_reports_a_mechanism_without_a_traceback(tmp_path, caps
     err = capsys.readouterr().err
     assert err.startswith(f"ancf: error: {path}: members 'side1', 'side2', 'side3' move without deforming")
     assert len(err.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+def test_dynamics_is_told_of_a_mechanism_inside_a_part_that_also_swings_freely():
+    """A square of bars on one pin, and a double pendulum: each swings about its pin and has a
+    mechanism inside, so the free motion found mixes both and is not rigid: warned of. A pendulum
+    of one stiff piece swings rigidly: not warned of."""
+    from ancf.mechanisms import mechanism
+
+    double = ancf.Structure()
+    double.add_member("upper", (0, 0), (1, 0), elements=4, **BEAM)
+    double.add_member("lower", (1, 0), (2, 0), elements=4, **BEAM)
+    double.add_support((0, 0), "pinned")
+    double.add_joint((1, 0), "hinge")
+    square = mechanism(ancf.System(bar_square([0])))
+    assert square is not None and square.members == ("side0", "side1", "side2", "side3")
+    assert mechanism(ancf.System(double)).hinges == ((1.0, 0.0),)
+    double.joints.clear()  # rigid at (1, 0): one stiff pendulum
+    assert mechanism(ancf.System(double)) is None

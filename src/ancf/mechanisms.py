@@ -77,12 +77,37 @@ def free_motion(system: System) -> FreeMotion | None:
 def mechanism(system: System) -> FreeMotion | None:
     """A free motion that is more than the rigid motion of a part the supports leave free (a
     pendulum on one pin, a structure in free flight: free_members), or None: what a dynamic or modal
-    analysis warns of."""
+    analysis warns of. A part that swings rigidly and has a mechanism inside (a square of bars on one
+    pin) gives a motion that mixes both, which is not rigid: it is warned of."""
     motion = free_motion(system)
     if motion is None:
         return None
-    free = {name for group in free_members(system.mesh) for name in group}
-    return None if set(motion.members) <= free else motion
+    names = [m.name for m in system.structure.members]
+    groups = [{names.index(name) for name in group} for group in free_members(system.mesh)]
+    moving = {names.index(name) for name in motion.members}
+    swings = moving <= set().union(*groups) and all(_rigid(system, motion.shape, g) for g in groups if g & moving)
+    return None if swings else motion
+
+
+def _rigid(system: System, motion: np.ndarray, members: set[int]) -> bool:
+    """Whether the motion moves the nodes of these members as one rigid body, u = a + w x r (least
+    squares; in the plane w along z): a pendulum's swing, not a mechanism within it."""
+    mesh, cmap = system.mesh, system.cmap
+    nodes = [i for i in range(mesh.n_nodes) if mesh.node_member[i] in members]
+    u = cmap.values(motion, [cmap.position_block(i) for i in nodes], rates=True)[:, : mesh.dimension]
+    r = mesh.node_position[nodes]
+    if mesh.dimension == 2:  # u = a + w (-y, x)
+        A = np.zeros((2 * len(nodes), 3))
+        A[0::2, 0], A[1::2, 1], A[0::2, 2], A[1::2, 2] = 1.0, 1.0, -r[:, 1], r[:, 0]
+    else:  # u = a + w x r = a - [r] w
+        A = np.zeros((3 * len(nodes), 6))
+        for c in range(3):
+            A[c::3, c] = 1.0
+        A[0::3, 4], A[0::3, 5] = r[:, 2], -r[:, 1]
+        A[1::3, 3], A[1::3, 5] = -r[:, 2], r[:, 0]
+        A[2::3, 3], A[2::3, 4] = r[:, 1], -r[:, 0]
+    fit = np.linalg.lstsq(A, u.ravel(), rcond=None)[0]
+    return np.abs(A @ fit - u.ravel()).max() <= RIGID * np.abs(u).max()
 
 
 def _deformation(system: System, motion: np.ndarray) -> float:
