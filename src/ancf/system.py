@@ -24,7 +24,6 @@ from ancf.assembly import (
     with_positions,
 )
 from ancf.constraints import constraint_terms, constraint_work
-from ancf.constraints.slope_angle import SlopeAngle
 from ancf.drives import DRIVE_KINDS, drive_rows
 from ancf.elements import ELEMENT_TYPES
 from ancf.errors import ModelError
@@ -235,7 +234,7 @@ class System:
         where = positions(rows, self.pattern.indices)
         mass = np.zeros(size)
         np.add.at(mass, where[where >= 0], self.mass_data[where >= 0])
-        # the kinds the structure uses (compiled code is specialized to them), or one without rows
+        # the kinds the structure uses (compiled code is specialized to them), or none of them
         kinds = tuple(cons.with_positions(kind, positions, self.n) for kind in self.constraints)
         loads = self.loads._replace(moments=tuple(kind.with_positions(positions) for kind in self.loads.moments))
         return Equations(
@@ -245,7 +244,7 @@ class System:
             # the reference counting of its arrays (about 0.6 us; compiled code is specialized
             # to the types present)
             elements=tuple(with_positions(g, positions) for g in self.groups if g.dofs.shape[0]),
-            constraints=kinds or (SlopeAngle.from_rows([], self.cmap, 0),),
+            constraints=kinds or (cons.NoConstraints.none(),),
             mass_csr=self.mass,
         )
 

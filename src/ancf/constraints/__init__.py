@@ -22,6 +22,8 @@ compiled kernels registered for `constraint_terms` and `constraint_work` below, 
 `scale` makes the constraint rows as large as the coordinate rows they couple (ancf.solvers.newton).
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from numba import njit
 
@@ -99,3 +101,26 @@ def add_row(c, i, C, G, lam, scale, R, data, with_tangent):
                     p = c.jac_pos[i, side, k]
                     if p >= 0:
                         data[p] += scale * G[k]
+
+
+class NoConstraints(NamedTuple):
+    """The kind that compiled code sees for a structure without constraints (its loops over the kinds
+    need one): no rows, and kernels that do nothing, so that no real kind is compiled for it."""
+
+    index: np.ndarray
+    dofs: np.ndarray
+    jac_pos: np.ndarray
+    hess_pos: np.ndarray
+
+    @classmethod
+    def none(cls) -> "NoConstraints":
+        rows = np.zeros(0, dtype=np.int64)
+        return cls(rows, rows.reshape(0, 0), rows.reshape(0, 2, 0), rows.reshape(0, 0, 0))
+
+
+def _no_terms(constraints, q, t, lam, scale, R, data, with_tangent):
+    """No rows, no terms (constraint_terms)."""
+
+
+constraint_terms.register(NoConstraints)(_no_terms)
+constraint_work.register(NoConstraints)(no_work)
