@@ -71,7 +71,7 @@ def test_unknown_joint_method_and_support_kind():
     with pytest.raises(ModelError, match="method must be one of"):
         l_frame().add_joint((1, 0), "glue")
     with pytest.raises(ModelError, match="kind must be one of"):
-        l_frame().add_support((0, 0), "roller")
+        l_frame().add_support((0, 0), "sliding")
 
 
 def test_support_and_load_away_from_nodes():

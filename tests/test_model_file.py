@@ -177,7 +177,7 @@ def test_the_example_in_the_documentation_is_valid(tmp_path):
         ((("E = 7.0e10", "E = inf"),), "materials[0]", "Young's modulus E must be positive and finite"),
         ((("end = [1.0, 0.0]", "end = [0.0, 0.0]"),), "members[0]", "zero length"),
         ((('name = "BC"', 'name = "AB"'),), "members[1]", "a member of that name already exists"),
-        ((('kind = "clamped"', 'kind = "roller"'),), "supports[0]", "kind must be one of"),
+        ((('kind = "clamped"', 'kind = "fixed"'),), "supports[0]", "kind must be one of"),
         ((('joint_method = "constraint"', 'joint_method = "glue"'),), "model.joint_method", "must be one of"),
         ((('member = "AB"', 'member = "XY"'),), "loads.distributed[0].member", "no member called 'XY'"),
         # references between tables

@@ -1,10 +1,14 @@
 """Statics against closed-form and independent solutions."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from frame_theory import displacement
 
 import ancf
+
+EXAMPLES_DIR = Path(__file__).resolve().parents[1] / "examples"
 
 E, RHO = 2.0e11, 7800.0
 
@@ -155,3 +159,64 @@ def test_portal_frame_sway_matches_linear_frame_theory(method, tol):
     odd = 0.5 * (ancf.point_position(plus.system, plus.q, corner) - ancf.point_position(minus.system, minus.q, corner))
     exact = Frame.from_structure(portal(method, vertical=0.0)).solve().displacement(corner)
     assert np.abs(odd - exact).max() < tol * np.abs(exact).max(), (odd, exact)
+
+
+# ---------------------------------------------------------------- roller supports
+
+
+def simply_supported(n, normal=(0, 1), q=-100.0):
+    s = ancf.Structure()
+    s.add_member("b", (0, 0), (1, 0), width=0.01, height=0.02, E=2e11, density=7800, elements=n)
+    s.add_support((0, 0), "pinned")
+    s.add_support((1, 0), "roller", normal=normal)
+    s.add_distributed_load("b", (0, q))
+    return s
+
+
+@pytest.mark.parametrize("n", [4, 8])
+def test_a_beam_on_a_pin_and_a_roller_deflects_as_the_simply_supported_beam(n):
+    """Midspan deflection 5 q L^4 / (384 EI) (Hermite cubics are exact at the nodes; the rest, 4.8e-6,
+    is the geometric nonlinearity of the sag), the roller end sliding in by the sag's shortening
+    (about 2.4e-6 m) and staying on its line."""
+    s = simply_supported(n)
+    system = ancf.System(s)
+    q = ancf.solve_static(system, load_steps=1, newton=ancf.Newton(rtol=1e-12, xtol=1e-14)).q
+    EI = s.members[0].EI
+    assert ancf.point_position(system, q, (0.5, 0))[1] == pytest.approx(5 * -100.0 / (384 * EI), rel=1e-5)
+    end = ancf.point_position(system, q, (1, 0))
+    assert end[1] == 0.0 and -3e-6 < end[0] - 1.0 < -2e-6
+
+
+def test_an_inclined_roller_holds_its_normal_only_and_two_rollers_alone_slide():
+    s = ancf.Structure()
+    s.add_member("b", (0, 0), (1, 0), width=0.01, height=0.02, E=2e11, density=7800, elements=4)
+    s.add_support((0, 0), "clamped")
+    s.add_support((1, 0), "roller", normal=(1, 1))
+    s.add_point_load((1, 0), (0, -1000.0))
+    system = ancf.System(s)
+    moved = ancf.point_position(system, ancf.solve_static(system, load_steps=1).q, (1, 0)) - np.array([1.0, 0.0])
+    assert abs(moved @ np.array([1.0, 1.0])) < 1e-15 and np.linalg.norm(moved) > 1e-5
+    sliding = ancf.Structure()
+    sliding.add_member("b", (0, 0), (1, 0), width=0.01, height=0.02, E=2e11, density=7800, elements=4)
+    for x in (0, 1):
+        sliding.add_support((x, 0), "roller", normal=(0, 1))
+    with pytest.raises(ancf.ModelError, match="member 'b' moves without deforming"):
+        ancf.solve_static(ancf.System(sliding))
+    with pytest.raises(ancf.ModelError, match="a roller needs its normal, and only a roller has one"):
+        sliding.add_support((0.5, 0), "roller")
+    with pytest.raises(ancf.ModelError, match="has no direction"):
+        sliding.add_support((0.5, 0), "roller", normal=(0, 0))
+
+
+def test_a_model_file_gives_a_roller_its_normal(tmp_path):
+    from ancf.io import read_model
+
+    text = (EXAMPLES_DIR / "l_frame.toml").read_text()
+    clamp = '[[supports]]\npoint = [0.0, 0.0]\nkind = "clamped"\n'
+    text = text.replace(clamp, clamp + '[[supports]]\npoint = [0.6, 0.8]\nkind = "roller"\nnormal = [0.0, 2.0]\n')
+    path = tmp_path / "roller.toml"
+    path.write_text(text)
+    assert read_model(path).structure.supports[1].normal == (0.0, 1.0)
+    path.write_text(text.replace("normal = [0.0, 2.0]\n", ""))
+    with pytest.raises(ancf.ModelError, match=r"supports\[1\]: support at \(0.6, 0.8\): a roller needs its normal"):
+        read_model(path)

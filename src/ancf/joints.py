@@ -25,11 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ancf import geometry
 from ancf.elements.nodes import Block, NodeType
 from ancf.errors import ModelError, ObjectivityWarning
 from ancf.mapping import block_values
 from ancf.mesh import MemberEnd, Mesh
-from ancf.model import JOINT_METHODS
+from ancf.model import JOINT_METHODS, Support
 
 
 @dataclass(frozen=True)
@@ -248,18 +249,31 @@ def _resolve_joints(mesh: Mesh) -> dict[int, str]:
     return methods
 
 
-def _support_kinds(mesh: Mesh) -> dict[int, str]:
-    """Support kind at every supported point where member ends meet, or at an inner node's own point."""
-    kinds: dict[int, str] = {}
+def _support_kinds(mesh: Mesh) -> dict[int, Support]:
+    """The support at every supported point where member ends meet, or at an inner node's own point."""
+    held: dict[int, Support] = {}
     for support in mesh.structure.supports:
         nodes = mesh.find_nodes(support.point)
         if not nodes:
             raise ModelError(f"{support.kind} support at {support.point}: no mesh node there")
         for node in nodes:
-            if node in kinds:
+            if node in held:
                 raise ModelError(f"support at {support.point}: the point is supported twice")
-            kinds[node] = support.kind
-    return kinds
+            held[node] = support
+    return held
+
+
+def _hold(b: _Builder, positions: list[int], support: Support, point) -> None:
+    """Hold the position blocks (all one point's): fixed, or for a roller, sliding on the line or
+    plane normal to its normal, by new coordinates along an orthonormal basis of it (reference 0)."""
+    if support.kind != "roller":
+        for pos in positions:
+            b.fix(pos, point)
+        return
+    basis = geometry.member_frame(np.asarray(support.normal))[:, 1:]  # normal to the roller's normal
+    slide = b.new([0.0] * basis.shape[1])
+    for pos in positions:
+        b.set_block(pos, slide, basis, point)
 
 
 def _clamp(b: _Builder, blocks: list[int]) -> None:
@@ -307,7 +321,8 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
         positions = [int(b.node_first_block[n]) for n in nodes]
         if len(nodes) > 1:
             b.share(positions, [np.eye(len(point))] * len(nodes), point)
-        kind = supports.get(nodes[0])
+        support = supports.get(nodes[0])
+        kind = None if support is None else support.kind
         method = methods.get(p)
         if method is not None:
             rigid = method in RIGID and not (kind == "clamped" and method == "constraint")  # a clamp holds them all
@@ -315,15 +330,14 @@ def build_coordinate_map(mesh: Mesh) -> CoordinateMap:
             if ends is not None:
                 rows += RIGID[method](b, ends)
             joints.append(JointInfo(p, tuple(point), method, mesh.point_ends[p]))
-        if kind is not None:
-            for pos in positions:
-                b.fix(pos, point)
+        if support is not None:
+            _hold(b, positions, support, point)
             if kind == "clamped":
                 _clamp(b, _orientation_blocks(b, nodes))
-    for node, kind in supports.items():  # supports inside members
+    for node, support in supports.items():  # supports inside members
         if node not in at_points:
-            b.fix(int(b.node_first_block[node]), mesh.node_position[node])
-            if kind == "clamped":
+            _hold(b, [int(b.node_first_block[node])], support, mesh.node_position[node])
+            if support.kind == "clamped":
                 _clamp(b, _orientation_blocks(b, [node]))
     dofs, q0 = b.numbered()
     return CoordinateMap(

@@ -11,7 +11,8 @@ from ancf.errors import ModelError
 from ancf.time_functions import TimeFunction, finite_number
 
 JOINT_METHODS = ("transformation", "constraint", "hinge")
-SUPPORT_KINDS = ("pinned", "clamped")
+SUPPORT_KINDS = ("pinned", "clamped", "roller")
+DRIVE_SUPPORT_KINDS = ("pinned", "clamped")  # a drive is a moving support of these kinds
 
 
 def _positive(value, what: str) -> float:
@@ -225,10 +226,12 @@ SECTION_NEEDS |= {"rho_I_y": ("I_y", "second moment of area I_y")}
 
 @dataclass(frozen=True)
 class Support:
-    """`pinned`: position fixed; `clamped`: position and slope direction fixed."""
+    """`pinned`: position fixed; `clamped`: position and slope direction fixed; `roller`: the position
+    held along `normal` only (free to slide normal to it: along a line in the plane, a plane in space)."""
 
     point: tuple[float, ...]
     kind: str
+    normal: tuple[float, ...] | None = None  # a roller's: the one direction it holds, a unit vector
 
 
 @dataclass(frozen=True)
@@ -399,12 +402,21 @@ class Structure:
         self.__dict__["_name_index"] = ((id(self.members), len(self.members)), names)
         return member
 
-    def add_support(self, point, kind: str) -> Support:
-        """Support the structure at a member end: 'pinned' or 'clamped'."""
+    def add_support(self, point, kind: str, normal=None) -> Support:
+        """Support the structure at a member end or node: 'pinned', 'clamped', or 'roller', which
+        holds the position along `normal` only (a vector, required for a roller)."""
         point = _vector(point, "support point", self.dimension)
         if kind not in SUPPORT_KINDS:
             raise ModelError(f"support at {point}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
-        support = Support(point, kind)
+        if (normal is None) == (kind == "roller"):
+            raise ModelError(f"support at {point}: a roller needs its normal, and only a roller has one")
+        if normal is not None:
+            normal = _vector(normal, "roller normal", self.dimension)
+            size = math.hypot(*normal)
+            if not 0.0 < size < math.inf:
+                raise ModelError(f"support at {point}: the roller's normal {normal} has no direction")
+            normal = tuple(x / size for x in normal)
+        support = Support(point, kind, normal)
         self.supports.append(support)
         return support
 
@@ -456,8 +468,8 @@ class Structure:
         turned by angle(t) about `axis`, a vector); TimeFunctions, None holds the value."""
         point = _vector(point, "drive position", self.dimension)
         where = f"drive at {point}"
-        if kind not in SUPPORT_KINDS:
-            raise ModelError(f"{where}: kind must be one of {SUPPORT_KINDS}, got {kind!r}")
+        if kind not in DRIVE_SUPPORT_KINDS:
+            raise ModelError(f"{where}: kind must be one of {DRIVE_SUPPORT_KINDS}, got {kind!r}")
         if angle is not None and kind != "clamped":
             raise ModelError(f"{where}: a pinned drive leaves the slope free: an angle needs kind = 'clamped'")
         if self.dimension == 2 and (z is not None or axis is not None):

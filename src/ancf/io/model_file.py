@@ -449,9 +449,9 @@ def _fill(structure: Structure, root: _Table) -> Structure:
         members = t.get("members", _strings)
         _wrapped(t, None, structure.add_joint, point, method, members)
     for t in root.tables("supports"):
-        t.allow("point", "kind")
+        t.allow("point", "kind", "normal")
         point, kind = t.get("point", _vector(structure.dimension), _REQUIRED), t.get("kind", _string, _REQUIRED)
-        _wrapped(t, None, structure.add_support, point, kind)
+        _wrapped(t, None, structure.add_support, point, kind, t.get("normal", _vector(structure.dimension)))
     for t in root.tables("drives"):
         _add_drive(structure, t)
     _add_loads(structure, root.table("loads"))
