@@ -117,8 +117,7 @@ def _deformation(system: System, motion: np.ndarray) -> float:
     deformation, movement = 0.0, 0.0
     for g, group in enumerate(system.mesh.groups):
         if group.elements.size:
-            rate = _section_rates(system, g, motion)
-            L = np.repeat(system.mesh.element_length[group.elements], rate.strain.size // group.elements.size)
+            rate, L = _section_rates(system, g, motion)
             curvature = np.abs(rate.curvature).reshape(L.size, -1).max(axis=1)
             deformation = max(deformation, np.abs(rate.strain).max(), (curvature * L).max())
             turn = np.linalg.norm(rate.tangent, axis=-1).max()
@@ -126,9 +125,10 @@ def _deformation(system: System, motion: np.ndarray) -> float:
     return deformation / movement
 
 
-def _section_rates(system: System, group: int, motion: np.ndarray) -> SectionSample:
+def _section_rates(system: System, group: int, motion: np.ndarray) -> tuple[SectionSample, np.ndarray]:
     """The rates of strain, curvature, position and tangent that the motion gives the group's elements
-    at their sample points (central differences: exact for the linear part), a row per point."""
+    at their sample points (central differences: exact for the linear part), a row per point, and
+    each point's element length."""
     mesh_group = system.mesh.groups[group]
     etype, elements = mesh_group.element_type, mesh_group.elements
     points = etype.sample_points(system.integration)
@@ -138,7 +138,7 @@ def _section_rates(system: System, group: int, motion: np.ndarray) -> SectionSam
     h = 1e-6 / np.abs(motion).max()
     ahead, behind = (etype.section_values(e0 + sign * h * de, L, xi) for sign in (1.0, -1.0))
     fields = ("strain", "curvature", "position", "tangent")
-    return SectionSample(*((getattr(ahead, f) - getattr(behind, f)) / (2.0 * h) for f in fields))
+    return SectionSample(*((getattr(ahead, f) - getattr(behind, f)) / (2.0 * h) for f in fields)), L
 
 
 def _named(system: System, motion: np.ndarray) -> FreeMotion:
